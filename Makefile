@@ -1,0 +1,45 @@
+# The two set-up commands are `make demo` and `make test`; each does everything on a fresh machine.
+PYTHON ?= python3
+VENV := .venv
+BIN := $(VENV)/bin
+HOST ?= 127.0.0.1
+PORT ?= 8000
+# The local demo serves plain HTTP on loopback, so secure-only cookies and the HTTPS redirect are off.
+DEMO_ENV := DJANGO_HTTPS=0
+
+.PHONY: demo test lint serve clean-venv
+
+$(BIN)/python:
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --upgrade pip
+
+# One stamp per lock file: reinstall only when the lock changes.
+$(VENV)/.lock-runtime: requirements/lock.txt | $(BIN)/python
+	$(BIN)/python -m pip install --quiet --require-hashes -r requirements/lock.txt
+	touch $@
+
+$(VENV)/.lock-test: requirements/lock-test.txt | $(BIN)/python
+	$(BIN)/python -m pip install --quiet --require-hashes -r requirements/lock-test.txt
+	touch $@ $(VENV)/.lock-runtime
+
+demo: $(VENV)/.lock-runtime
+	$(DEMO_ENV) $(BIN)/python manage.py demo_setup --base-url http://$(HOST):$(PORT)
+	$(DEMO_ENV) $(BIN)/python manage.py collectstatic --noinput --verbosity 0
+	$(DEMO_ENV) $(BIN)/gunicorn evalsite.wsgi --bind $(HOST):$(PORT) --workers 2 --access-logfile - --log-level warning
+
+serve: $(VENV)/.lock-runtime
+	$(BIN)/python manage.py migrate --noinput
+	$(BIN)/python manage.py collectstatic --noinput --verbosity 0
+	$(BIN)/gunicorn evalsite.wsgi --bind $(HOST):$(PORT) --workers $${WEB_CONCURRENCY:-3} --access-logfile -
+
+test: $(VENV)/.lock-test
+	@bash scripts/ensure-chromium
+	@$(BIN)/python -m pytest $(PYTEST_ARGS); status=$$?; \
+	  if [ $$status -eq 5 ]; then echo "make test: pytest collected no tests"; fi; exit $$status
+
+lint: $(VENV)/.lock-test
+	$(BIN)/ruff check .
+	$(BIN)/ruff format --check .
+
+clean-venv:
+	rm -rf $(VENV)

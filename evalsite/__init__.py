@@ -1,0 +1,1 @@
+"""The evaluation site: crowd-sourced perceptual studies of talking-head videos."""

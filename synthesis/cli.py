@@ -1,0 +1,55 @@
+"""``python -m synthesis <command>``: the command line of the synthesis package.
+
+Each command lives in its own module exposing ``add_parser(subparsers)`` and ``run(args)``;
+this module only wires them together and turns user errors into one line and exit status 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+from synthesis import __version__
+from synthesis.errors import UsageError
+
+# name -> module; a command is listed here when its implementation lands.
+COMMANDS: dict[str, str] = {}
+
+EXIT_USAGE = 2
+
+
+class OneLineParser(argparse.ArgumentParser):
+    """An ArgumentParser whose errors are one line naming the problem, not a usage dump."""
+
+    def error(self, message: str):
+        self.exit(EXIT_USAGE, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = OneLineParser(
+        prog="python -m synthesis",
+        description="Expressive visual text-to-speech with active appearance models.",
+    )
+    parser.add_argument("--version", action="version", version=f"synthesis {__version__}")
+    subparsers = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=OneLineParser)
+    for name, module_name in COMMANDS.items():
+        module = importlib.import_module(module_name)
+        module.add_parser(subparsers, name)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if args.command is None:
+        parser.print_help()
+        return EXIT_USAGE
+    try:
+        return int(args.run(args) or 0)
+    except UsageError as error:
+        print(f"python -m synthesis {args.command}: error: {error}", file=sys.stderr)
+        return EXIT_USAGE
+    except KeyboardInterrupt:
+        print(f"python -m synthesis {args.command}: interrupted; nothing was written", file=sys.stderr)
+        return 130

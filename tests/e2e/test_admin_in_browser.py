@@ -1,0 +1,27 @@
+"""A staff member signs in to the admin in Chromium."""
+
+import pytest
+
+pytestmark = [pytest.mark.browser, pytest.mark.django_db(transaction=True)]
+
+
+def test_staff_signs_in_to_admin(page, live_server, django_user_model, screenshot_dir):
+    django_user_model.objects.create_user("curator", password="a-long-test-password", is_staff=True)
+    page.goto(f"{live_server.url}/admin/login/")
+    assert "Log in" in page.title()
+    page.fill("#id_username", "curator")
+    page.fill("#id_password", "a-long-test-password")
+    page.click("input[type=submit]")
+    page.wait_for_url(f"{live_server.url}/admin/")
+    assert "Site administration" in page.content()
+    page.screenshot(path=str(screenshot_dir / "admin-index.png"))
+
+
+def test_wrong_password_is_refused(page, live_server, django_user_model):
+    django_user_model.objects.create_user("curator", password="a-long-test-password", is_staff=True)
+    page.goto(f"{live_server.url}/admin/login/")
+    page.fill("#id_username", "curator")
+    page.fill("#id_password", "not-the-password")
+    page.click("input[type=submit]")
+    assert "Please enter the correct username and password" in page.content()
+    assert page.url.startswith(f"{live_server.url}/admin/login/")

@@ -1,0 +1,82 @@
+"""``make demo`` relies on demo_setup: migrate, a staff account with a generated password, links."""
+
+import urllib.request
+
+import pytest
+
+from tests.evalsite.helpers import ROOT, manage
+
+
+def test_demo_setup_creates_admin_once_and_prints_urls(tmp_path):
+    env = {"EVALSITE_VAR_DIR": str(tmp_path), "DJANGO_HTTPS": "0"}
+    first = manage("demo_setup", env=env)
+    assert first.returncode == 0, first.stderr
+    password = (tmp_path / "admin-password").read_text().strip()
+    assert (tmp_path / "admin-password").stat().st_mode & 0o777 == 0o600
+    assert len(password) >= 12
+    assert f"password: {password}" in first.stdout
+    assert "http://127.0.0.1:8000/admin/" in first.stdout
+    second = manage("demo_setup", env=env)
+    assert second.returncode == 0, second.stderr
+    assert f"password: {password}" in second.stdout
+    check = manage(
+        "shell",
+        "-v",
+        "0",
+        "-c",
+        "from django.contrib.auth import authenticate;"
+        f"u = authenticate(username='admin', password='{password}'); print(u.is_staff, u.is_superuser)",
+        env=env,
+    )
+    assert check.stdout.split() == ["True", "True"]
+
+
+@pytest.mark.slow
+def test_site_serves_admin_login_and_healthz_under_gunicorn(tmp_path, unused_tcp_port):
+    import subprocess
+    import sys
+    import time
+
+    env = {"EVALSITE_VAR_DIR": str(tmp_path), "DJANGO_HTTPS": "0"}
+    assert manage("demo_setup", env=env).returncode == 0
+    assert manage("collectstatic", "--noinput", env=env).returncode == 0
+    import os
+
+    server = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "gunicorn",
+            "evalsite.wsgi",
+            "--bind",
+            f"127.0.0.1:{unused_tcp_port}",
+            "--workers",
+            "1",
+        ],
+        cwd=ROOT,
+        env={**os.environ, **env},
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+    )
+    try:
+        base = f"http://127.0.0.1:{unused_tcp_port}"
+        deadline = time.monotonic() + 30
+        while True:
+            try:
+                health = urllib.request.urlopen(f"{base}/healthz", timeout=5)
+                break
+            except OSError:
+                if time.monotonic() > deadline or server.poll() is not None:
+                    raise
+                time.sleep(0.2)
+        assert health.status == 200
+        login = urllib.request.urlopen(f"{base}/admin/login/", timeout=5)
+        assert login.status == 200
+        page = login.read().decode()
+        assert "csrfmiddlewaretoken" in page
+        # Static files come from whitenoise, not from Django's debug view.
+        css = urllib.request.urlopen(f"{base}/static/admin/css/base.css", timeout=5)
+        assert css.status == 200
+    finally:
+        server.terminate()
+        server.wait(timeout=10)

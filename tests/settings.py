@@ -1,0 +1,10 @@
+"""Test settings: the site's own settings, served over plain HTTP as the test servers are."""
+
+import os
+
+os.environ.setdefault("DJANGO_HTTPS", "0")
+
+from evalsite.settings import *  # noqa: F403
+
+# The manifest needs collectstatic; the test servers find static files through the finders.
+STORAGES = {**STORAGES, "staticfiles": {"BACKEND": "django.contrib.staticfiles.storage.StaticFilesStorage"}}  # noqa: F405
