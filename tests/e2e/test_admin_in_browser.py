@@ -13,7 +13,8 @@ def test_staff_signs_in_to_admin(page, live_server, django_user_model, screensho
     page.fill("#id_password", "a-long-test-password")
     page.click("input[type=submit]")
     page.wait_for_url(f"{live_server.url}/admin/")
-    assert "Site administration" in page.content()
+    assert page.locator("#site-name").inner_text() == "Expressive VTTS — study administration"
+    assert page.locator("h1").first.inner_text() == "Studies, stimuli and results"
     page.screenshot(path=str(screenshot_dir / "admin-index.png"))
 
 
@@ -23,5 +24,5 @@ def test_wrong_password_is_refused(page, live_server, django_user_model):
     page.fill("#id_username", "curator")
     page.fill("#id_password", "not-the-password")
     page.click("input[type=submit]")
-    assert "Please enter the correct username and password" in page.content()
+    assert "Please enter the correct username and password" in page.locator(".errornote").inner_text()
     assert page.url.startswith(f"{live_server.url}/admin/login/")
