@@ -14,7 +14,9 @@ from synthesis import __version__
 from synthesis.errors import UsageError
 
 # name -> module; a command is listed here when its implementation lands.
-COMMANDS: dict[str, str] = {}
+COMMANDS: dict[str, str] = {
+    "record-corpus": "synthesis.commands.record_corpus",
+}
 
 EXIT_USAGE = 2
 

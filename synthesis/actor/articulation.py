@@ -1,0 +1,182 @@
+"""Articulation from timed phones: viseme targets with coarticulation.
+
+Each phone has a target for five articulatory controls and a dominance for each (Cohen and
+Massaro's dominance model): a control's curve is the dominance-weighted mean of the phones'
+targets, with dominance falling off exponentially away from each phone's centre. Bilabials
+dominate lip closure, /f v/ the lower lip, /w u/ rounding, while /h/ and the velars barely
+constrain the mouth and take their shape from their neighbours.
+
+Diphthongs have two targets, one in each half of the phone.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+CONTROLS = ("jaw", "round", "spread", "closure", "labiodental")
+
+# name: (jaw, round, spread, closure, labiodental), dominance (a scalar, or one per control)
+_V = {
+    "pause": ((0.02, 0.0, 0.0, 0.6, 0.0), 0.6),
+    "bilabial": ((0.12, 0.0, 0.0, 1.0, 0.0), (1.5, 1, 1, 12.0, 1)),
+    "labiodental": ((0.14, 0.0, 0.0, 0.0, 1.0), (1.5, 1, 1, 2, 10.0)),
+    "dental": ((0.24, 0.0, 0.15, 0.0, 0.0), 1.6),
+    "alveolar": ((0.2, 0.0, 0.15, 0.0, 0.0), 1.0),
+    "sibilant": ((0.1, 0.0, 0.3, 0.0, 0.0), (3.0, 1, 1.5, 1, 1)),
+    "postalveolar": ((0.16, 0.65, 0.0, 0.0, 0.0), (2.0, 4.0, 1, 1, 1)),
+    "r": ((0.2, 0.5, 0.0, 0.0, 0.0), (1, 2.5, 1, 1, 1)),
+    "w": ((0.1, 1.0, 0.0, 0.0, 0.0), (1.5, 8.0, 2, 1, 1)),
+    "j": ((0.14, 0.0, 0.45, 0.0, 0.0), 1.5),
+    "l": ((0.3, 0.0, 0.1, 0.0, 0.0), 0.9),
+    "velar": ((0.3, 0.0, 0.05, 0.0, 0.0), 0.35),
+    "h": ((0.35, 0.0, 0.0, 0.0, 0.0), 0.15),
+    "open": ((0.85, 0.0, 0.1, 0.0, 0.0), 1.2),
+    "open_back": ((0.75, 0.3, 0.0, 0.0, 0.0), 1.2),
+    "mid": ((0.5, 0.0, 0.2, 0.0, 0.0), 1.0),
+    "schwa": ((0.35, 0.0, 0.05, 0.0, 0.0), 0.5),
+    "front_close": ((0.18, 0.0, 0.7, 0.0, 0.0), 1.3),
+    "back_close": ((0.22, 0.95, 0.0, 0.0, 0.0), (1.3, 3.0, 1, 1, 1)),
+    "near_close_back": ((0.3, 0.6, 0.0, 0.0, 0.0), 1.0),
+    "rhotic": ((0.35, 0.45, 0.0, 0.0, 0.0), 1.0),
+    "round_mid": ((0.5, 0.6, 0.0, 0.0, 0.0), 1.1),
+}
+
+# espeak-ng's English phoneme mnemonics (stress marks and variant digits removed)
+PHONE_CLASS = {
+    "_": "pause",
+    "_:": "pause",
+    "pau": "pause",
+    "sil": "pause",
+    ";": "pause",
+    "p": "bilabial",
+    "b": "bilabial",
+    "m": "bilabial",
+    "f": "labiodental",
+    "v": "labiodental",
+    "T": "dental",
+    "D": "dental",
+    "t": "alveolar",
+    "d": "alveolar",
+    "n": "alveolar",
+    "t#": "alveolar",
+    "?": "alveolar",
+    "s": "sibilant",
+    "z": "sibilant",
+    "S": "postalveolar",
+    "Z": "postalveolar",
+    "tS": "postalveolar",
+    "dZ": "postalveolar",
+    "r": "r",
+    "r-": "r",
+    "w": "w",
+    "W": "w",
+    "j": "j",
+    "l": "l",
+    "L": "l",
+    "k": "velar",
+    "g": "velar",
+    "N": "velar",
+    "x": "velar",
+    "h": "h",
+    "a": "open",
+    "A:": "open",
+    "A": "open",
+    "aa": "open",
+    "A@": "open_back",
+    "0": "open_back",
+    "O:": "round_mid",
+    "O": "round_mid",
+    "O@": "round_mid",
+    "E": "mid",
+    "e": "mid",
+    "V": "mid",
+    "3:": "rhotic",
+    "3": "rhotic",
+    "@": "schwa",
+    "@L": "l",
+    "I": "front_close",
+    "i": "front_close",
+    "i:": "front_close",
+    "I#": "schwa",
+    "u:": "back_close",
+    "u": "back_close",
+    "U": "near_close_back",
+    "U@": "near_close_back",
+}
+DIPHTHONGS = {
+    "aI": ("open", "front_close"),
+    "aU": ("open", "back_close"),
+    "eI": ("mid", "front_close"),
+    "OI": ("round_mid", "front_close"),
+    "oU": ("round_mid", "back_close"),
+    "e@": ("mid", "schwa"),
+    "i@": ("front_close", "schwa"),
+    "aI@": ("open", "schwa"),
+    "aU@": ("open", "schwa"),
+}
+
+
+def normalise_phone(name: str) -> str:
+    """Strip espeak-ng's stress marks and variant digits: ``"'oU"`` -> ``"oU"``, ``"@2"`` -> ``"@"``."""
+    stripped = name.lstrip("',%=")
+    if stripped in ("_:", "_"):
+        return "pau"
+    return stripped.rstrip("0123456789") or stripped
+
+
+def phone_class(name: str) -> tuple[str, ...]:
+    """The viseme class(es) of a phone: one, or two for a diphthong."""
+    base = normalise_phone(name)
+    if base in DIPHTHONGS:
+        return DIPHTHONGS[base]
+    if base in PHONE_CLASS:
+        return (PHONE_CLASS[base],)
+    first = base[:1]
+    if first in "aAeEiIoOuUV03@":
+        return ("mid",)
+    return ("alveolar",)
+
+
+def viseme_curves(
+    phones: list[tuple[str, float, float]], n_frames: int, fps: float, gain: float = 1.0
+) -> np.ndarray:
+    """Articulatory control curves for timed phones.
+
+    Parameters
+    ----------
+    phones : list of (name, start, end)
+        Phone names (espeak-ng mnemonics) with times in seconds.
+    n_frames : int
+    fps : float
+    gain : float
+        Scales the jaw, rounding and spreading excursions (hyper- or hypo-articulation).
+
+    Returns
+    -------
+    ndarray of shape (n_frames, 5)
+        jaw, round, spread, closure, labiodental, each in [0, 1] (jaw may exceed 1 with gain).
+    """
+    centres, targets, dominance, widths = [], [], [], []
+    for name, start, end in phones:
+        classes = phone_class(name)
+        duration = max(end - start, 1e-3)
+        for part, cls in enumerate(classes):
+            target, dom = _V[cls]
+            centre = start + duration * (part + 0.5) / len(classes)
+            centres.append(centre)
+            targets.append(target)
+            dominance.append(np.broadcast_to(np.asarray(dom, float), (5,)))
+            # Long phones hold their target longer; the decay never falls below 35 ms.
+            widths.append(max(duration / len(classes) * 0.6, 0.035))
+    if not centres:
+        return np.zeros((n_frames, len(CONTROLS)))
+    times = (np.arange(n_frames) + 0.5) / fps
+    c, w = np.array(centres), np.array(widths)
+    tgt, dom = np.array(targets), np.array(dominance)
+    # D[f, p, k] = dom[p, k] * exp(-|t_f - c_p| / w_p)
+    decay = np.exp(-np.abs(times[:, None] - c[None, :]) / w[None, :])
+    weights = decay[:, :, None] * dom[None, :, :] + 1e-12
+    curves = (weights * tgt[None, :, :]).sum(1) / weights.sum(1)
+    curves[:, :3] *= gain
+    curves[:, 3:] = np.clip(curves[:, 3:], 0, 1)
+    return np.clip(curves, 0, None)

@@ -1,0 +1,230 @@
+"""The face rig: articulation, facial actions and blinks as displacements of the mesh vertices.
+
+Linear controls (jaw, rounding, spreading, the facial actions of ``expression.ACTIONS``) each
+own a displacement field over the vertices. Lip closure, the labiodental lip tuck and blinks are
+constraints between paired contour points (upper and lower lip, upper and lower lid) and are
+applied after the linear part, which also keeps the lips from crossing.
+
+The rest shape has the mouth closed: the photograph smiles with parted lips, so its inner lip
+contours are brought together and the jaw closed by the same amount.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from synthesis.actor.articulation import CONTROLS
+from synthesis.actor.expression import ACTIONS
+from synthesis.actor.identity import Identity
+
+JAW_RANGE = 14.0  # face units of chin travel at jaw = 1
+
+
+class FaceRig:
+    """Deform the identity's mesh from per-frame controls.
+
+    Parameters
+    ----------
+    identity : Identity
+
+    Attributes
+    ----------
+    unit : float
+        One face unit in pixels (inter-ocular distance / 45).
+    rest : ndarray of shape (n_vertices, 2)
+        The neutral, mouth-closed shape.
+    fields : ndarray of shape (n_linear, n_vertices, 2)
+        Displacement per unit of each linear control: jaw, round, spread, then the facial actions.
+    teeth_rest : ndarray of shape (2, 2)
+        Upper and lower teeth anchors (the centre of each row's edge) at rest.
+    """
+
+    def __init__(self, identity: Identity):
+        self.identity = identity
+        g = identity.group
+        self.lo, self.li = g("lips_outer"), g("lips_inner")
+        self.eyes = [g("eye_left"), g("eye_right")]
+        pts = identity.points
+        iod = np.linalg.norm(pts[self.eyes[0]].mean(0) - pts[self.eyes[1]].mean(0))
+        self.unit = iod / 45.0
+        # Pairs of (upper, lower) points facing each other across the mouth and the eyes.
+        self.lip_pairs = np.array([[self.li[k], self.li[12 - k]] for k in range(1, 6)])
+        self.outer_pairs = np.array([[self.lo[k], self.lo[16 - k]] for k in range(1, 8)])
+        self.lid_pairs = [np.array([[eye[k], eye[10 - k]] for k in range(1, 5)]) for eye in self.eyes]
+        self.upper_inner = self.lip_pairs[:, 0]
+        self.lower_inner = self.lip_pairs[:, 1]
+        self.lower_outer = self.lo[9:16]
+        self.upper_outer = self.lo[1:8]
+        self.corners = np.array([self.lo[0], self.lo[8], self.li[0], self.li[6]])
+        n_points = identity.n_points
+        self.cheeks = np.arange(n_points + 5, n_points + 9)
+        photo = identity.vertices
+        self.teeth_rest = np.array([photo[self.upper_inner].mean(0), photo[self.lower_inner].mean(0)])
+        self.rest, closed_by = self._closed_rest(photo)
+        self.teeth_rest[1, 1] -= closed_by
+        self.fields = np.stack([self._field(name) for name in self.linear_controls])
+
+    linear_controls = ("jaw", "round", "spread", *tuple(a for a in ACTIONS if a != "jaw"))
+
+    def _chin_weight(self) -> np.ndarray:
+        """How much each vertex follows the chin: the lower face edge, lower cheeks and neck."""
+        n = len(self.identity.vertices)
+        weight = np.zeros(n)
+        edge = self.identity.group("face_edge")
+        weight[edge] = np.exp(-(((np.arange(len(edge)) - 8) / 3.4) ** 2))
+        weight[self.cheeks[2:]] = 0.55
+        neck = self.identity.group("neck")
+        weight[neck] = [0.2, 0.05, 0.0, 0.05, 0.2]
+        return weight
+
+    def _closed_rest(self, photo: np.ndarray):
+        rest = photo.copy()
+        u = self.unit
+        gaps = rest[self.lower_inner, 1] - rest[self.upper_inner, 1]
+        rest[self.upper_inner, 1] += 0.4 * gaps
+        rest[self.lower_inner, 1] -= 0.6 * gaps
+        closed_by = 0.6 * float(gaps.mean())
+        rest[self.lower_outer, 1] -= 0.9 * closed_by
+        rest[:, 1] -= 0.8 * closed_by * self._chin_weight()
+        # A milder smile than the photograph's: corners in and down.
+        centre_x = rest[self.corners, 0].mean()
+        rest[self.corners, 0] -= np.sign(rest[self.corners, 0] - centre_x) * 1.5 * u
+        rest[self.corners, 1] += 1.4 * u
+        return rest, closed_by
+
+    def _field(self, name: str) -> np.ndarray:
+        u, rest, g = self.unit, self.rest, self.identity.group
+        field = np.zeros_like(rest)
+        centre_x = rest[self.corners, 0].mean()
+        side = np.sign(rest[:, 0] - centre_x)
+        corners_outer = self.corners
+        if name == "jaw":
+            field[:, 1] += JAW_RANGE * u * self._chin_weight()
+            field[self.lower_inner, 1] = JAW_RANGE * u
+            field[self.lower_outer, 1] = 0.93 * JAW_RANGE * u
+            field[self.upper_inner, 1] = -0.08 * JAW_RANGE * u
+            field[corners_outer, 1] = 0.35 * JAW_RANGE * u
+            field[corners_outer, 0] = -side[corners_outer] * 1.0 * u
+        elif name == "round":
+            field[corners_outer, 0] = -side[corners_outer] * 7.0 * u
+            for ring in (self.li, self.lo):
+                inner = np.setdiff1d(ring, corners_outer)
+                field[inner, 0] = -(rest[inner, 0] - centre_x) * 0.35
+            field[self.upper_outer, 1] = -1.5 * u
+            field[self.lower_outer, 1] = 1.5 * u
+        elif name == "spread":
+            field[corners_outer, 0] = side[corners_outer] * 4.0 * u
+            field[corners_outer, 1] = -1.2 * u
+            for ring in (self.li, self.lo):
+                inner = np.setdiff1d(ring, corners_outer)
+                field[inner, 0] = (rest[inner, 0] - centre_x) * 0.1
+        elif name in ("brow_inner_raise", "brow_outer_raise", "brow_lower", "brow_together"):
+            for brow, inner_first in ((g("brow_left"), False), (g("brow_right"), True)):
+                # 0 at the outer end of the brow, 1 at the inner end
+                t = np.linspace(0, 1, len(brow))
+                t = t[::-1] if inner_first else t
+                if name == "brow_inner_raise":
+                    field[brow, 1] = -u * t
+                elif name == "brow_outer_raise":
+                    field[brow, 1] = -u * (1 - t)
+                elif name == "brow_lower":
+                    field[brow, 1] = u * (0.7 + 0.3 * t)
+                else:
+                    field[brow, 0] = -side[brow] * u * (0.3 + 0.7 * t)
+            # the forehead (hairline) follows the brows a little
+            hairline = np.arange(self.identity.n_points, self.identity.n_points + 5)
+            if name in ("brow_inner_raise", "brow_outer_raise"):
+                field[hairline, 1] = -0.25 * u
+        elif name in ("upper_lid_raise", "lower_lid_raise"):
+            for pairs in self.lid_pairs:
+                column = 0 if name == "upper_lid_raise" else 1
+                field[pairs[:, column], 1] = -u * np.array([0.6, 1.0, 1.0, 0.6])
+        elif name == "corner_up":
+            field[corners_outer, 1] = -u
+            field[self.cheeks[2:], 1] = -0.4 * u
+            field[self.lo[[1, 7, 9, 15]], 1] = -0.5 * u
+        elif name == "corner_out":
+            field[corners_outer, 0] = side[corners_outer] * u
+            field[self.lo[[1, 7, 9, 15]], 0] = side[self.lo[[1, 7, 9, 15]]] * 0.5 * u
+            field[self.cheeks[2:], 0] = side[self.cheeks[2:]] * 0.3 * u
+        elif name == "lip_press":
+            field[self.upper_outer, 1] = u
+            field[self.lower_outer, 1] = -u
+            field[corners_outer, 0] = -side[corners_outer] * 0.4 * u
+        elif name == "upper_lip_raise":
+            field[self.upper_outer, 1] = -u
+            field[self.upper_inner, 1] = -1.2 * u
+        elif name == "lower_lip_push":
+            field[self.lower_outer, 1] = -u
+            field[self.lower_inner, 1] = -0.3 * u
+        elif name == "nostril_flare":
+            nose = g("nose_base")
+            field[nose[[0, -1]], 0] = side[nose[[0, -1]]] * u
+        elif name == "cheek_raise":
+            field[self.cheeks[:2], 1] = -u
+            field[self.cheeks[2:], 1] = -0.7 * u
+            for pairs in self.lid_pairs:
+                field[pairs[:, 1], 1] = -0.3 * u
+        else:
+            raise ValueError(f"unknown control {name!r}")
+        return field
+
+    def deform(self, visemes: np.ndarray, actions: np.ndarray, blink: float) -> tuple[np.ndarray, np.ndarray]:
+        """Vertices in the face's own frame (before head motion) for one frame's controls.
+
+        Parameters
+        ----------
+        visemes : ndarray of shape (5,)
+            jaw, round, spread, closure, labiodental.
+        actions : ndarray of shape (len(ACTIONS),)
+            Facial action amplitudes (``expression.mixed_actions``).
+        blink : float
+            Eyelid closure, 0 open to 1 closed.
+
+        Returns
+        -------
+        vertices : ndarray of shape (n_vertices, 2)
+        teeth : ndarray of shape (2, 2)
+            Upper and lower teeth anchors.
+        """
+        jaw = visemes[CONTROLS.index("jaw")] + actions[ACTIONS.index("jaw")]
+        coefficients = np.concatenate(
+            [[jaw, visemes[1], visemes[2]], [actions[ACTIONS.index(a)] for a in self.linear_controls[3:]]]
+        )
+        v = self.rest + np.tensordot(coefficients, self.fields, axes=1)
+        u = self.unit
+        upper, lower = self.upper_inner, self.lower_inner
+        closure, tuck = float(np.clip(visemes[3], 0, 1)), float(np.clip(visemes[4], 0, 1))
+        if closure > 0:
+            mid = 0.5 * (v[upper, 1] + v[lower, 1])
+            v[upper, 1] += closure * (mid - v[upper, 1])
+            v[lower, 1] += closure * (mid - v[lower, 1])
+        if tuck > 0:
+            # The lower lip rises to the upper teeth's edge, about 3.5 units below the upper lip.
+            target = self.rest[upper, 1] + 3.5 * u
+            shift = tuck * (target - v[lower, 1])
+            v[lower, 1] += shift
+            v[self.lower_outer, 1] += 0.75 * shift.mean()
+            v[upper, 1] -= 1.5 * u * tuck
+        v[lower, 1] = np.maximum(v[lower, 1], v[upper, 1])
+        v[self.outer_pairs[:, 1], 1] = np.maximum(
+            v[self.outer_pairs[:, 1], 1], v[self.outer_pairs[:, 0], 1] + 1.5 * u
+        )
+        if blink > 0:
+            for pairs in self.lid_pairs:
+                top, bottom = v[pairs[:, 0], 1].copy(), v[pairs[:, 1], 1].copy()
+                gap = np.maximum(bottom - top, 0)
+                v[pairs[:, 0], 1] = top + blink * 0.85 * gap
+                v[pairs[:, 1], 1] = bottom - blink * 0.15 * gap
+        teeth = self.teeth_rest.copy()
+        teeth[1, 1] += JAW_RANGE * u * jaw
+        return v, teeth
+
+    def lip_gap(self, vertices: np.ndarray) -> float:
+        """Mean vertical gap between the inner lips, in pixels."""
+        return float(np.mean(vertices[self.lower_inner, 1] - vertices[self.upper_inner, 1]))
+
+    def eye_aperture(self, vertices: np.ndarray) -> float:
+        """Mean vertical opening of both eyes, in pixels."""
+        gaps = [vertices[p[:, 1], 1] - vertices[p[:, 0], 1] for p in self.lid_pairs]
+        return float(np.mean(np.concatenate(gaps)))

@@ -1,0 +1,1 @@
+"""One module per ``python -m synthesis`` command: ``add_parser(subparsers, name)`` and ``run(args)``."""

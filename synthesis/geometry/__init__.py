@@ -1,0 +1,12 @@
+"""Meshes and piecewise-affine warps shared by the actor and the AAMs."""
+
+from synthesis.geometry.triangulation import constrained_delaunay, mesh_edges, triangles_inside
+from synthesis.geometry.warp import PiecewiseAffineWarp, triangle_affines
+
+__all__ = [
+    "PiecewiseAffineWarp",
+    "constrained_delaunay",
+    "mesh_edges",
+    "triangle_affines",
+    "triangles_inside",
+]

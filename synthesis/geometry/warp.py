@@ -1,0 +1,98 @@
+"""Piecewise-affine warps between two configurations of one triangle mesh.
+
+The destination image is rasterised once per configuration into a triangle-index map; each
+destination pixel then takes its source position from its triangle's affine map. Neighbouring
+triangles' maps agree on shared edges, so the source coordinates are continuous and the warped
+image has no seams. One ``cv2.remap`` does the sampling.
+"""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+
+
+def triangle_affines(src: np.ndarray, dst: np.ndarray, triangles: np.ndarray) -> np.ndarray:
+    """Affine maps taking each destination triangle onto its source triangle.
+
+    Parameters
+    ----------
+    src, dst : ndarray of shape (n_vertices, 2)
+    triangles : ndarray of shape (n_triangles, 3), int
+
+    Returns
+    -------
+    ndarray of shape (n_triangles, 2, 3)
+        ``A[t] @ [x, y, 1]`` is the source position of destination point (x, y) in triangle t.
+        Degenerate destination triangles get the map of their first vertex (a constant).
+    """
+    d = dst[triangles]  # (T, 3, 2)
+    s = src[triangles]
+    dh = np.concatenate([d, np.ones((*d.shape[:2], 1))], axis=2)  # (T, 3, 3): rows [x y 1]
+    det = np.linalg.det(dh)
+    ok = np.abs(det) > 1e-9
+    affines = np.zeros((len(triangles), 2, 3))
+    if ok.any():
+        # Solve dh @ X = s for X (3, 2); the affine is X^T.
+        affines[ok] = np.transpose(np.linalg.solve(dh[ok], s[ok]), (0, 2, 1))
+    affines[~ok, :, 2] = s[~ok, 0]
+    return affines
+
+
+class PiecewiseAffineWarp:
+    """Warp images from one mesh configuration to another.
+
+    Parameters
+    ----------
+    triangles : ndarray of shape (n_triangles, 3), int
+    size : (int, int)
+        Destination (width, height) in pixels.
+    """
+
+    def __init__(self, triangles: np.ndarray, size: tuple[int, int]):
+        self.triangles = np.asarray(triangles, np.int32)
+        self.size = (int(size[0]), int(size[1]))
+        width, height = self.size
+        ys, xs = np.mgrid[0:height, 0:width].astype(np.float32)
+        self._xs, self._ys = xs, ys
+
+    def triangle_map(self, dst: np.ndarray) -> np.ndarray:
+        """Rasterise the destination mesh: ndarray of shape (height, width), int32 triangle index or -1."""
+        width, height = self.size
+        index = np.full((height, width), -1, np.int32)
+        # Fixed-point vertices (4 fractional bits) so that sub-pixel positions rasterise exactly.
+        pts = np.round(np.asarray(dst) * 16).astype(np.int32)
+        for t, tri in enumerate(self.triangles):
+            cv2.fillConvexPoly(index, pts[tri], int(t), lineType=cv2.LINE_8, shift=4)
+        return index
+
+    def maps(self, src: np.ndarray, dst: np.ndarray, index: np.ndarray | None = None):
+        """Source coordinates for every destination pixel.
+
+        Returns
+        -------
+        map_x, map_y : ndarray of shape (height, width), float32
+            -1 outside the mesh.
+        index : ndarray of shape (height, width), int32
+        """
+        if index is None:
+            index = self.triangle_map(dst)
+        affines = triangle_affines(np.asarray(src, float), np.asarray(dst, float), self.triangles).astype(
+            np.float32
+        )
+        # Pixels outside the mesh use an all-zero affine and are then marked -1.
+        padded = np.concatenate([affines, np.zeros((1, 2, 3), np.float32)])
+        a = padded[index]  # (H, W, 2, 3)
+        map_x = a[..., 0, 0] * self._xs + a[..., 0, 1] * self._ys + a[..., 0, 2]
+        map_y = a[..., 1, 0] * self._xs + a[..., 1, 1] * self._ys + a[..., 1, 2]
+        outside = index < 0
+        map_x[outside] = -1
+        map_y[outside] = -1
+        return map_x, map_y, index
+
+    def warp(self, image: np.ndarray, src: np.ndarray, dst: np.ndarray, border_value=0) -> np.ndarray:
+        """The image defined on the ``src`` configuration, seen in the ``dst`` configuration."""
+        map_x, map_y, _ = self.maps(src, dst)
+        return cv2.remap(
+            image, map_x, map_y, cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT, borderValue=border_value
+        )

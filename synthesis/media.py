@@ -1,0 +1,147 @@
+"""Writing audio and video: WAV files, and H.264 MP4 through imageio-ffmpeg's bundled ffmpeg."""
+
+from __future__ import annotations
+
+import wave
+from collections.abc import Iterable
+from pathlib import Path
+
+import numpy as np
+
+
+def write_wav(path: Path, audio: np.ndarray, sample_rate: int) -> None:
+    """Write 16-bit mono PCM.
+
+    Parameters
+    ----------
+    audio : ndarray of shape (n_samples,), int16
+    """
+    audio = np.asarray(audio)
+    if audio.dtype != np.int16:
+        raise ValueError(f"audio dtype {audio.dtype} must be int16")
+    with wave.open(str(path), "wb") as handle:
+        handle.setnchannels(1)
+        handle.setsampwidth(2)
+        handle.setframerate(int(sample_rate))
+        handle.writeframes(audio.tobytes())
+
+
+def read_wav(path: Path) -> tuple[np.ndarray, int]:
+    """Read 16-bit mono PCM: (audio of shape (n_samples,) int16, sample_rate)."""
+    with wave.open(str(path), "rb") as handle:
+        if handle.getsampwidth() != 2 or handle.getnchannels() != 1:
+            raise ValueError(f"{path} is not 16-bit mono PCM")
+        return np.frombuffer(handle.readframes(handle.getnframes()), np.int16).copy(), handle.getframerate()
+
+
+class VideoWriter:
+    """Stream RGB frames into an H.264 (yuv420p) MP4 with +faststart, optionally muxing AAC audio.
+
+    Parameters
+    ----------
+    path : Path
+    size : (width, height)
+        Both multiples of 2 (yuv420p); the frames must have this size.
+    fps : float
+    audio : Path, optional
+        A WAV file to mux as AAC.
+    crf : int
+        x264 constant rate factor (lower is better; 18 is visually lossless).
+    """
+
+    def __init__(
+        self, path: Path, size: tuple[int, int], fps: float, audio: Path | None = None, crf: int = 18
+    ):
+        import imageio_ffmpeg
+
+        width, height = size
+        if width % 2 or height % 2:
+            raise ValueError(f"{size=} must be even in both dimensions for yuv420p")
+        self.size = (int(width), int(height))
+        self._writer = imageio_ffmpeg.write_frames(
+            str(path),
+            self.size,
+            fps=fps,
+            codec="libx264",
+            pix_fmt_out="yuv420p",
+            quality=None,
+            macro_block_size=2,
+            ffmpeg_log_level="error",
+            output_params=["-crf", str(crf), "-preset", "veryfast", "-movflags", "+faststart"]
+            + (["-b:a", "96k"] if audio else []),
+            audio_path=str(audio) if audio else None,
+            audio_codec="aac" if audio else None,
+        )
+        self._writer.send(None)
+        self.frames = 0
+
+    def write(self, frame: np.ndarray) -> None:
+        """Append one frame: ndarray of shape (height, width, 3), uint8 RGB."""
+        if frame.shape != (self.size[1], self.size[0], 3) or frame.dtype != np.uint8:
+            raise ValueError(
+                f"frame of shape {frame.shape} {frame.dtype} must be {self.size[::-1]} x 3 uint8"
+            )
+        self._writer.send(np.ascontiguousarray(frame))
+        self.frames += 1
+
+    def close(self) -> None:
+        self._writer.close()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+
+def write_video(path: Path, frames: Iterable[np.ndarray], fps: float, audio: Path | None = None) -> int:
+    """Write all ``frames`` to ``path``; returns the number written."""
+    writer = None
+    for frame in frames:
+        if writer is None:
+            writer = VideoWriter(path, (frame.shape[1], frame.shape[0]), fps, audio)
+        writer.write(frame)
+    if writer is None:
+        raise ValueError("no frames to write")
+    writer.close()
+    return writer.frames
+
+
+def probe(path: Path) -> dict:
+    """Stream facts of a media file from ffmpeg's own report: codecs, size, duration, frame count.
+
+    Returns
+    -------
+    dict with ``video_codec``, ``pix_fmt``, ``size``, ``fps``, ``audio_codec`` (or None), ``duration``
+    (seconds, from the container) and ``frames`` (decoded).
+    """
+    import re
+    import subprocess
+
+    import imageio_ffmpeg
+
+    exe = imageio_ffmpeg.get_ffmpeg_exe()
+    result = subprocess.run(
+        [exe, "-hide_banner", "-i", str(path), "-map", "0:v:0", "-f", "null", "-"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    log = result.stderr
+    video = re.search(r"Video: (\w+)[^,]*, (\w+)[^,]*(?:\([^)]*\))?, (\d+)x(\d+)", log)
+    fps = re.search(r"(\d+(?:\.\d+)?) fps", log)
+    audio = re.search(r"Audio: (\w+)", log)
+    duration = re.search(r"Duration: (\d+):(\d+):(\d+\.\d+)", log)
+    frames = re.findall(r"frame=\s*(\d+)", log)
+    if not video:
+        raise ValueError(f"{path}: no video stream found")
+    h, m, s = duration.groups() if duration else (0, 0, 0)
+    return {
+        "video_codec": video.group(1),
+        "pix_fmt": video.group(2),
+        "size": (int(video.group(3)), int(video.group(4))),
+        "fps": float(fps.group(1)) if fps else None,
+        "audio_codec": audio.group(1) if audio else None,
+        "duration": int(h) * 3600 + int(m) * 60 + float(s),
+        "frames": int(frames[-1]) if frames else 0,
+    }
