@@ -2,7 +2,7 @@
 
 Each phone has a target for five articulatory controls and a dominance for each (Cohen and
 Massaro's dominance model): a control's curve is the dominance-weighted mean of the phones'
-targets, with dominance falling off exponentially away from each phone's centre. Bilabials
+targets, with dominance falling off away from each phone's centre. Bilabials
 dominate lip closure, /f v/ the lower lip, /w u/ rounding, while /h/ and the velars barely
 constrain the mouth and take their shape from their neighbours.
 
@@ -18,8 +18,8 @@ CONTROLS = ("jaw", "round", "spread", "closure", "labiodental")
 # name: (jaw, round, spread, closure, labiodental), dominance (a scalar, or one per control)
 _V = {
     "pause": ((0.02, 0.0, 0.0, 0.6, 0.0), 0.6),
-    "bilabial": ((0.12, 0.0, 0.0, 1.0, 0.0), (1.5, 1, 1, 12.0, 1)),
-    "labiodental": ((0.14, 0.0, 0.0, 0.0, 1.0), (1.5, 1, 1, 2, 10.0)),
+    "bilabial": ((0.12, 0.0, 0.0, 1.0, 0.0), (1.5, 1, 1, 4.0, 1)),
+    "labiodental": ((0.14, 0.0, 0.0, 0.0, 1.0), (1.5, 1, 1, 2, 4.0)),
     "dental": ((0.24, 0.0, 0.15, 0.0, 0.0), 1.6),
     "alveolar": ((0.2, 0.0, 0.15, 0.0, 0.0), 1.0),
     "sibilant": ((0.1, 0.0, 0.3, 0.0, 0.0), (3.0, 1, 1.5, 1, 1)),
@@ -173,8 +173,9 @@ def viseme_curves(
     times = (np.arange(n_frames) + 0.5) / fps
     c, w = np.array(centres), np.array(widths)
     tgt, dom = np.array(targets), np.array(dominance)
-    # D[f, p, k] = dom[p, k] * exp(-|t_f - c_p| / w_p)
-    decay = np.exp(-np.abs(times[:, None] - c[None, :]) / w[None, :])
+    # D[f, p, k] = dom[p, k] * exp(-((t_f - c_p) / w_p)^2): a Gaussian falloff lets a dominant
+    # closure win its own phone without holding the lips shut through the neighbouring vowels.
+    decay = np.exp(-(((times[:, None] - c[None, :]) / w[None, :]) ** 2))
     weights = decay[:, :, None] * dom[None, :, :] + 1e-12
     curves = (weights * tgt[None, :, :]).sum(1) / weights.sum(1)
     curves[:, :3] *= gain

@@ -5,12 +5,19 @@ system package is needed. It is initialised once per process in synchronous mode
 events on; every call to :func:`speak` then collects the audio chunks and the
 ``espeakEVENT_PHONEME`` events that the synthesis callback receives.
 
-espeak-ng keeps global state (voice, parameters, callback), so calls are serialised with a lock.
+espeak-ng's wave generator carries state from one utterance to the next (glottal phase, pitch
+flutter), which neither re-initialising nor reseeding resets: the same text gives a few samples
+more or less depending on what was said before. So that one text always gives one waveform, each
+utterance is synthesised in a forked child of the process, which inherits the freshly initialised,
+never-used engine, and sends the result back through a pipe. Calls are serialised with a lock.
 """
 
 from __future__ import annotations
 
 import ctypes
+import json
+import os
+import struct
 import threading
 from dataclasses import dataclass
 
@@ -224,6 +231,69 @@ def _merge_pauses(phones: list[Phone]) -> list[Phone]:
 
 _engine: _Engine | None = None
 _lock = threading.Lock()
+_HEADER = struct.Struct("<Q")
+
+
+def _read_exactly(fd: int, n: int) -> bytes:
+    chunks, remaining = [], n
+    while remaining:
+        chunk = os.read(fd, min(remaining, 1 << 20))
+        if not chunk:
+            raise RuntimeError("the espeak-ng child process ended before sending its result")
+        chunks.append(chunk)
+        remaining -= len(chunk)
+    return b"".join(chunks)
+
+
+def _write_all(fd: int, data: bytes) -> None:
+    view = memoryview(data)
+    while view:
+        view = view[os.write(fd, view) :]
+
+
+def _synthesise_in_child(engine: _Engine, text: str, voice: str, prosody: Prosody) -> SpeechResult:
+    """Run one synthesis in a forked child so that the parent's engine never changes state."""
+    read_fd, write_fd = os.pipe()
+    pid = os.fork()
+    if pid == 0:  # child: synthesise, report, exit without running the parent's clean-up
+        status = 0
+        try:
+            os.close(read_fd)
+            try:
+                result = engine.synthesise(text, voice, prosody)
+                meta = {
+                    "rate": result.sample_rate,
+                    "phones": [[p.name, p.start, p.end, p.word_index] for p in result.phones],
+                }
+                audio = result.audio.tobytes()
+            except UsageError as error:
+                meta, audio = {"usage_error": str(error)}, b""
+            except Exception as error:  # reported to the parent, which raises it
+                meta, audio = {"error": f"{type(error).__name__}: {error}"}, b""
+            header = json.dumps(meta).encode()
+            _write_all(write_fd, _HEADER.pack(len(header)) + header + _HEADER.pack(len(audio)) + audio)
+        except BaseException:
+            status = 1
+        finally:
+            os._exit(status)
+    os.close(write_fd)
+    try:
+        header = _read_exactly(read_fd, _read_size(read_fd))
+        meta = json.loads(header)
+        audio = np.frombuffer(_read_exactly(read_fd, _read_size(read_fd)), np.int16).copy()
+    finally:
+        os.close(read_fd)
+        os.waitpid(pid, 0)
+    if "usage_error" in meta:
+        raise UsageError(meta["usage_error"])
+    if "error" in meta:
+        raise RuntimeError(f"espeak-ng failed: {meta['error']}")
+    phones = [Phone(name, start, end, word) for name, start, end, word in meta["phones"]]
+    return SpeechResult(audio, meta["rate"], phones)
+
+
+def _read_size(fd: int) -> int:
+    return _HEADER.unpack(_read_exactly(fd, _HEADER.size))[0]
 
 
 def speak(text: str, *, prosody: Prosody | None = None, voice: str = "en-us") -> SpeechResult:
@@ -249,7 +319,10 @@ def speak(text: str, *, prosody: Prosody | None = None, voice: str = "en-us") ->
     with _lock:
         if _engine is None:
             _engine = _Engine()
-        result = _engine.synthesise(text, voice, prosody or Prosody())
+        if hasattr(os, "fork"):
+            result = _synthesise_in_child(_engine, text, voice, prosody or Prosody())
+        else:  # no fork (not Linux/macOS): in-process, and only deterministic per process history
+            result = _engine.synthesise(text, voice, prosody or Prosody())
     if not any(p.name != "_" for p in result.phones):
         raise UsageError(f"nothing in {text[:40]!r} can be pronounced: give words, not only symbols")
     return result

@@ -1,0 +1,49 @@
+import numpy as np
+from numpy.testing import assert_allclose
+
+from synthesis.geometry import PiecewiseAffineWarp, triangle_affines
+
+
+def grid_mesh(size):
+    xs = np.array([0, size / 3, 2 * size / 3, size - 1])
+    points = np.array([[x, y] for y in xs for x in xs], float)
+    triangles = []
+    for r in range(3):
+        for c in range(3):
+            a, b, d, e = r * 4 + c, r * 4 + c + 1, (r + 1) * 4 + c, (r + 1) * 4 + c + 1
+            triangles += [[a, b, e], [a, e, d]]
+    return points, np.array(triangles)
+
+
+def test_triangle_affines_recover_a_known_affine(rng):
+    points, triangles = grid_mesh(64)
+    true = np.array([[1.1, 0.2, 3.0], [-0.1, 0.9, -2.0]])
+    src = points @ true[:, :2].T + true[:, 2]
+    affines = triangle_affines(src, points, triangles)
+    assert_allclose(affines, np.broadcast_to(true, affines.shape), atol=1e-9)
+
+
+def test_identity_warp_returns_the_image(rng):
+    points, triangles = grid_mesh(48)
+    image = rng.integers(0, 255, size=(48, 48, 3)).astype(np.float32)
+    warp = PiecewiseAffineWarp(triangles, (48, 48))
+    out = warp.warp(image, points, points)
+    assert_allclose(out[:47, :47], image[:47, :47], atol=1e-3)
+
+
+def test_translated_mesh_translates_the_image(rng):
+    points, triangles = grid_mesh(64)
+    image = rng.integers(0, 255, size=(64, 64)).astype(np.float32)
+    warp = PiecewiseAffineWarp(triangles, (64, 64))
+    out = warp.warp(image, points, points + [5, 3])
+    # The destination pixel (x, y) shows source (x - 5, y - 3) inside the moved mesh.
+    assert_allclose(out[10:50, 10:50], image[7:47, 5:45], atol=1e-3)
+
+
+def test_pixels_outside_the_mesh_are_marked():
+    points, triangles = grid_mesh(32)
+    warp = PiecewiseAffineWarp(triangles, (64, 64))
+    map_x, _, index = warp.maps(points, points)
+    assert (index[40:, 40:] == -1).all()
+    assert (map_x[40:, 40:] == -1).all()
+    assert (index[:30, :30] >= 0).all()
