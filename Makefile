@@ -7,6 +7,9 @@ PORT ?= 8000
 # The local demo serves plain HTTP on loopback, so secure-only cookies and the HTTPS redirect are off.
 DEMO_ENV := DJANGO_HTTPS=0
 
+# The embedded default data built so far: the default actor's corpus.
+DEMO_CORPUS := var/corpus/default
+
 .PHONY: demo test lint serve clean-venv
 
 $(BIN)/python:
@@ -22,7 +25,12 @@ $(VENV)/.lock-test: requirements/lock-test.txt | $(BIN)/python
 	$(BIN)/python -m pip install --quiet --require-hashes -r requirements/lock-test.txt
 	touch $@ $(VENV)/.lock-runtime
 
-demo: $(VENV)/.lock-runtime
+$(DEMO_CORPUS)/corpus.json: | $(VENV)/.lock-runtime
+	mkdir -p $(dir $(DEMO_CORPUS))
+	$(BIN)/python -m synthesis record-corpus $(DEMO_CORPUS) --sentences-per-emotion 10 --preview
+
+demo: $(VENV)/.lock-runtime $(DEMO_CORPUS)/corpus.json
+	@echo "default actor corpus: $(DEMO_CORPUS) (contact sheet: $(DEMO_CORPUS)/preview.png)"
 	$(DEMO_ENV) $(BIN)/python manage.py demo_setup --base-url http://$(HOST):$(PORT)
 	$(DEMO_ENV) $(BIN)/python manage.py collectstatic --noinput --verbosity 0
 	$(DEMO_ENV) $(BIN)/gunicorn evalsite.wsgi --bind $(HOST):$(PORT) --workers 2 --access-logfile - --log-level warning

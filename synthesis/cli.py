@@ -52,6 +52,15 @@ def main(argv: list[str] | None = None) -> int:
     except UsageError as error:
         print(f"python -m synthesis {args.command}: error: {error}", file=sys.stderr)
         return EXIT_USAGE
+    except OSError as error:
+        # A path that cannot be written or read (permissions, full disk): the user's to fix.
+        where = f" {error.filename!r}" if error.filename else ""
+        print(
+            f"python -m synthesis {args.command}: error: {error.strerror or error}{where}: check the path "
+            "and free space",
+            file=sys.stderr,
+        )
+        return EXIT_USAGE
     except KeyboardInterrupt:
         print(f"python -m synthesis {args.command}: interrupted; nothing was written", file=sys.stderr)
         return 130

@@ -153,6 +153,8 @@ def check_output_dir(out: Path) -> None:
         raise UsageError(f"output {str(out)!r} exists and is not empty: choose a new directory or remove it")
     if not out.parent.exists():
         raise UsageError(f"parent directory {str(out.parent)!r} does not exist: create it first")
+    if not out.parent.is_dir():
+        raise UsageError(f"parent {str(out.parent)!r} is not a directory: choose a path inside a directory")
 
 
 def record_corpus(
@@ -202,9 +204,9 @@ def record_corpus(
     for clip_id, emotion, text, split in plan.sentences:
         weights = np.eye(len(EMOTIONS))[EMOTIONS.index(emotion)]
         scripts.append((clip_id, speech_script(text, weights, fps, size, rng), split))
-    tick = progress(sum(s.n_frames for _, s, _ in scripts), len(scripts)) if progress else None
     temporary = Path(tempfile.mkdtemp(prefix=f".{out.name}.", suffix=".partial", dir=out.parent))
     try:
+        tick = progress(sum(s.n_frames for _, s, _ in scripts), len(scripts)) if progress else None
         (temporary / "clips").mkdir()
         clips = []
         for clip_id, script, split in scripts:
