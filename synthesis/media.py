@@ -145,3 +145,19 @@ def probe(path: Path) -> dict:
         "duration": int(h) * 3600 + int(m) * 60 + float(s),
         "frames": int(frames[-1]) if frames else 0,
     }
+
+
+def read_video(path: Path) -> np.ndarray:
+    """All frames of a video: ndarray of shape (n_frames, height, width, 3), uint8 RGB."""
+    import imageio_ffmpeg
+
+    try:
+        reader = imageio_ffmpeg.read_frames(str(path))
+        meta = next(reader)
+    except (OSError, StopIteration) as error:
+        raise ValueError(f"{path}: cannot be read as a video ({str(error).splitlines()[0]})") from error
+    width, height = meta["size"]
+    frames = [np.frombuffer(frame, np.uint8).reshape(height, width, 3) for frame in reader]
+    if not frames:
+        raise ValueError(f"{path}: has no video frames")
+    return np.stack(frames)

@@ -1,7 +1,7 @@
 """Meshes and piecewise-affine warps shared by the actor and the AAMs."""
 
 from synthesis.geometry.triangulation import constrained_delaunay, mesh_edges, triangles_inside
-from synthesis.geometry.warp import PiecewiseAffineWarp, triangle_affines
+from synthesis.geometry.warp import PiecewiseAffineWarp, rasterise, triangle_affines, warp_into
 
 __all__ = [
     "PiecewiseAffineWarp",

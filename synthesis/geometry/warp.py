@@ -96,3 +96,73 @@ class PiecewiseAffineWarp:
         return cv2.remap(
             image, map_x, map_y, cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT, borderValue=border_value
         )
+
+
+def rasterise(points: np.ndarray, triangles: np.ndarray, size: tuple[int, int], origin=(0, 0)) -> np.ndarray:
+    """Triangle index of every pixel of a (height, width) box whose top-left pixel is ``origin``.
+
+    Returns
+    -------
+    ndarray of shape (height, width), int32
+        -1 where no triangle covers the pixel; later triangles overwrite earlier ones.
+    """
+    width, height = size
+    index = np.full((height, width), -1, np.int32)
+    pts = np.round((np.asarray(points, float) - np.asarray(origin, float)) * 16).astype(np.int32)
+    for t, tri in enumerate(triangles):
+        cv2.fillConvexPoly(index, pts[tri], int(t), lineType=cv2.LINE_8, shift=4)
+    return index
+
+
+def warp_into(
+    canvas: np.ndarray,
+    image: np.ndarray,
+    src: np.ndarray,
+    dst: np.ndarray,
+    triangles: np.ndarray,
+    skip: np.ndarray | None = None,
+    feather: bool = True,
+) -> np.ndarray:
+    """Paint ``image`` (defined on the ``src`` mesh) onto ``canvas`` where the ``dst`` mesh lies.
+
+    Only the bounding box of ``dst`` is computed, so the cost follows the face, not the frame.
+
+    Parameters
+    ----------
+    canvas : ndarray of shape (H, W, C), float32; modified in place and returned
+    image : ndarray of shape (h, w, C), float32
+    src, dst : ndarray of shape (n_vertices, 2)
+    triangles : ndarray of shape (n_triangles, 3)
+    skip : ndarray of int, optional
+        Triangles to leave transparent (a mouth opening with teeth behind it).
+    feather : bool
+        Soften the mesh's outline over about one pixel.
+    """
+    height, width = canvas.shape[:2]
+    x0 = max(int(np.floor(dst[:, 0].min())) - 1, 0)
+    y0 = max(int(np.floor(dst[:, 1].min())) - 1, 0)
+    x1 = min(int(np.ceil(dst[:, 0].max())) + 2, width)
+    y1 = min(int(np.ceil(dst[:, 1].max())) + 2, height)
+    if x1 <= x0 or y1 <= y0:
+        return canvas
+    index = rasterise(dst, triangles, (x1 - x0, y1 - y0), (x0, y0))
+    affines = triangle_affines(np.asarray(src, float), np.asarray(dst, float), triangles).astype(np.float32)
+    padded = np.concatenate([affines, np.zeros((1, 2, 3), np.float32)])
+    a = padded[index]
+    ys, xs = np.mgrid[y0:y1, x0:x1].astype(np.float32)
+    map_x = a[..., 0, 0] * xs + a[..., 0, 1] * ys + a[..., 0, 2]
+    map_y = a[..., 1, 0] * xs + a[..., 1, 1] * ys + a[..., 1, 2]
+    inside = index >= 0
+    if skip is not None and len(skip):
+        inside &= ~np.isin(index, skip)
+    warped = cv2.remap(image, map_x, map_y, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+    alpha = inside.astype(np.float32)
+    if feather:
+        # Pixels on the inner side of the outline get partial coverage; nothing spills outside.
+        alpha = cv2.blur(alpha, (3, 3)) * alpha
+    if warped.ndim == 2:
+        warped = warped[..., None]
+    region = canvas[y0:y1, x0:x1]
+    region *= 1 - alpha[..., None]
+    region += warped * alpha[..., None]
+    return canvas

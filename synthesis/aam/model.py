@@ -1,0 +1,383 @@
+"""The active appearance model and its variants (paper section 3, models of section 5).
+
+``base``     Cootes et al.'s combined AAM: one parameter vector drives shape and appearance.
+``decomp``   pose modes (3.1) and a blink mode (3.2) separated from the deformation modes.
+``regions``  as decomp, with the deformation modes split into upper and lower face (3.3).
+``full``     as regions, plus the extended domain (hair, ears, neck; 3.4) and static teeth (3.5).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from synthesis.aam.decomposition import (
+    AVERAGE,
+    LAPLACIAN,
+    Stage,
+    combined_modes,
+    greedy_region_modes,
+    least_squares_stage,
+    linear_blend,
+)
+from synthesis.aam.extension import extend_modes
+from synthesis.aam.laplacian import laplacian_operator
+from synthesis.aam.procrustes import apply, generalised_procrustes, invert, similarity
+from synthesis.aam.reference import ReferenceFrame
+from synthesis.aam.teeth import StaticTeeth
+from synthesis.aam.training import Sample, TrainingSet
+from synthesis.geometry import constrained_delaunay, triangles_inside
+
+KINDS = ("base", "decomp", "regions", "full")
+OPENINGS = ("eye_left", "eye_right", "lips_inner")
+
+
+class AAM:
+    """An active appearance model.
+
+    Parameters
+    ----------
+    kind : {"base", "decomp", "regions", "full"}
+    n_modes : int
+        Total parameters (the paper: 17).
+    n_pose, n_blink : int
+        Semantic modes of decomp, regions and full (the paper: 2 and 1).
+    region_modes : (int, int), optional
+        Maximum (lower, upper) region modes; by default 8 and 6 scaled to ``n_modes - 3``.
+    band : float
+        Half-width of the blending band between regions, in inter-ocular distances.
+
+    Attributes
+    ----------
+    reference_ : ReferenceFrame
+        The mean shape s0 laid out in pixels, and the P pixels of the appearance.
+    mean_shape_ : ndarray of shape (V, 2)
+    mean_appearance_ : ndarray of shape (3P,)
+    shape_modes_ : ndarray of shape (n_modes, 2V)
+    appearance_modes_ : ndarray of shape (n_modes, 3P)
+    mode_names_ : list of str
+    mode_sd_ : ndarray of shape (n_modes,)
+        Standard deviation of each parameter over the training frames.
+    shape_weight_ : float
+    placement_ : ndarray of shape (2, 3)
+        Model frame -> image: the mean of the training frames' similarity transforms.
+    backdrop_ : ndarray of shape (H, W, 3), uint8
+    """
+
+    def __init__(
+        self,
+        kind: str = "base",
+        n_modes: int = 17,
+        n_pose: int = 2,
+        n_blink: int = 1,
+        region_modes: tuple[int, int] | None = None,
+        band: float = 0.15,
+    ):
+        if kind not in KINDS:
+            raise ValueError(f"{kind=} must be one of {', '.join(KINDS)}")
+        semantic = 0 if kind == "base" else n_pose + n_blink
+        if n_modes < semantic + (2 if kind in ("regions", "full") else 1):
+            raise ValueError(f"{n_modes=} is too few for a {kind} model with {semantic} pose and blink modes")
+        self.kind, self.n_modes, self.n_pose, self.n_blink = kind, n_modes, n_pose, n_blink
+        self.region_modes, self.band = region_modes, band
+
+    # ------------------------------------------------------------------ fitting
+    def fit(self, data: TrainingSet) -> AAM:
+        """Build the model from labelled frames (and the rotation and blink clips)."""
+        self.point_index_ = np.asarray(data.face_points)
+        self.groups_ = {
+            name: _renumber(points, self.point_index_)
+            for name, points in data.groups.items()
+            if set(points) <= set(self.point_index_.tolist())
+        }
+        frames = data.frames
+        shapes = frames.landmarks[:, self.point_index_]
+        mean, transforms = generalised_procrustes(shapes)
+        triangles = constrained_delaunay(mean, self._opening_constraints())
+        self.reference_ = ReferenceFrame.build(mean, triangles)
+        # The model frame is the reference frame's pixel grid: s0 is the mean shape laid out there.
+        offset = self.reference_.shape - mean
+        self.mean_shape_ = self.reference_.shape
+        self.placement_ = np.mean([t @ _translation(-offset[0]) for t in transforms], axis=0)
+        self.openings_ = {
+            name: triangles_inside(self.mean_shape_, triangles, self.groups_[name])
+            for name in OPENINGS
+            if name in self.groups_
+        }
+        norm_shapes, appearances = self._normalise(frames)
+        self.mean_appearance_ = appearances.mean(0)
+        shape_res = norm_shapes - self.mean_shape_.ravel()
+        app_res = appearances - self.mean_appearance_
+        self.shape_weight_ = _shape_weight(shape_res, app_res)
+        self.laplacian_ = laplacian_operator(self.mean_shape_, triangles)
+        self.stages_: list[Stage] = []
+        self.mode_names_: list[str] = []
+        if self.kind == "base":
+            s_modes, a_modes, _ = combined_modes(shape_res, app_res, self.shape_weight_, self.n_modes)
+            self._add(
+                least_squares_stage(s_modes, a_modes, self.shape_weight_),
+                [f"mode{i + 1}" for i in range(len(s_modes))],
+            )
+        else:
+            shape_res, app_res = self._semantic_stages(data, shape_res, app_res)
+            self._deformation_stage(shape_res, app_res)
+        self.shape_modes_ = np.vstack([s.shape_modes for s in self.stages_])
+        self.appearance_modes_ = np.vstack([s.appearance_modes for s in self.stages_])
+        self.training_params_ = self.encode_normalised(norm_shapes, appearances)
+        self.mode_sd_ = np.maximum(self.training_params_.std(0), 1e-9)
+        self.backdrop_ = np.round(frames.images.mean(0)).astype(np.uint8)
+        self.teeth_ = self.extension_ = None
+        if self.kind == "full":
+            self._extend(data, transforms, offset)
+            self.teeth_ = StaticTeeth.from_frames(self, frames)
+        return self
+
+    def _opening_constraints(self):
+        pairs = []
+        for name in (*OPENINGS, "lips_outer"):
+            ring = self.groups_.get(name)
+            if ring:
+                pairs += [(ring[i], ring[(i + 1) % len(ring)]) for i in range(len(ring))]
+        return pairs
+
+    def _add(self, stage: Stage, names: list[str]) -> None:
+        self.stages_.append(stage)
+        self.mode_names_ += names
+
+    def _normalise(self, sample: Sample):
+        """Shapes in the model frame (flattened) and appearances (flattened) of a sample."""
+        shapes = sample.landmarks[:, self.point_index_]
+        normalised = np.stack([self.to_model_frame(s) for s in shapes]).reshape(len(shapes), -1)
+        appearances = np.stack(
+            [self.reference_.sample(img, s).ravel() for img, s in zip(sample.images, shapes, strict=True)]
+        )
+        return normalised, appearances
+
+    def _semantic_stages(self, data: TrainingSet, shape_res, app_res):
+        """Pose modes from the rotation clip (eqs. 3-6), then the blink mode (eqs. 7-8)."""
+        for name, clip, count, rule in (
+            ("pose", data.rotation, self.n_pose, AVERAGE),
+            ("blink", data.blink, self.n_blink, LAPLACIAN),
+        ):
+            if clip is None:
+                raise ValueError(f"a {self.kind} model needs the corpus's {name} clip")
+            clip_shapes, clip_apps = self._normalise(clip)
+            s_clip = clip_shapes - self.mean_shape_.ravel()
+            a_clip = clip_apps - self.mean_appearance_
+            # What earlier stages explain is removed from the clip before its own modes are found.
+            for stage in self.stages_:
+                c = stage.coefficients(s_clip, a_clip, self.shape_weight_, self.laplacian_)
+                s_clip, a_clip = s_clip - c @ stage.shape_modes, a_clip - c @ stage.appearance_modes
+            s_modes, a_modes, _ = combined_modes(s_clip, a_clip, self.shape_weight_, count)
+            stage = Stage(rule, s_modes, a_modes)
+            self._add(stage, [f"{name}{i + 1}" if count > 1 else name for i in range(count)])
+            c = stage.coefficients(shape_res, app_res, self.shape_weight_, self.laplacian_)
+            shape_res, app_res = shape_res - c @ s_modes, app_res - c @ a_modes  # eq. (5)
+        return shape_res, app_res
+
+    def _deformation_stage(self, shape_res, app_res):
+        n_deform = self.n_modes - self.n_pose - self.n_blink
+        if self.kind == "decomp":
+            s_modes, a_modes, _ = combined_modes(shape_res, app_res, self.shape_weight_, n_deform)
+            self._add(
+                least_squares_stage(s_modes, a_modes, self.shape_weight_),
+                [f"deform{i + 1}" for i in range(len(s_modes))],
+            )
+            return
+        lower, upper = self.region_modes or _split(n_deform)
+        weights_v, weights_p = self.region_weights()
+        shape_w = np.repeat(weights_v, 2, axis=1)
+        app_w = np.repeat(weights_p, 3, axis=1)
+        s_modes, a_modes, owners = greedy_region_modes(
+            shape_res, app_res, self.shape_weight_, shape_w, app_w, [lower, upper]
+        )
+        self.mode_regions_ = owners
+        counters = {0: 0, 1: 0}
+        names = []
+        for owner in owners:
+            counters[owner] += 1
+            names.append(f"{('lower', 'upper')[owner]}{counters[owner]}")
+        self._add(least_squares_stage(s_modes, a_modes, self.shape_weight_), names)
+
+    def region_boundary(self) -> tuple[float, float]:
+        """The upper/lower boundary on the mean shape (y) and the blending band's half-width."""
+        boundary = float(self.mean_shape_[self.groups_["nose_bridge"][2], 1])
+        left = self.mean_shape_[self.groups_["eye_left"]].mean(0)
+        right = self.mean_shape_[self.groups_["eye_right"]].mean(0)
+        return boundary, self.band * float(np.linalg.norm(left - right))
+
+    def region_weights(self) -> tuple[np.ndarray, np.ndarray]:
+        """Blending weights (lower, upper) of every vertex (2, V) and every pixel (2, P)."""
+        boundary, half = self.region_boundary()
+        lower_v = linear_blend(self.mean_shape_[:, 1], boundary, half)
+        lower_p = linear_blend(self.reference_.pixels[:, 1].astype(float), boundary, half)
+        return np.stack([lower_v, 1 - lower_v]), np.stack([lower_p, 1 - lower_p])
+
+    def _extend(self, data: TrainingSet, transforms, offset):
+        """Hair, ears and neck by eq. (10): new modes from the existing coefficients."""
+        ext = np.asarray(data.extension_points)
+        if not len(ext):
+            raise ValueError("a full model needs extension points (hair, ears, neck) in the corpus")
+        frames = data.frames
+        # Extended points in the model frame of each training image (the face's own similarity).
+        ext_shapes = np.stack(
+            [
+                apply(invert(t @ _translation(-offset[0])), p[ext])
+                for t, p in zip(transforms, frames.landmarks, strict=True)
+            ]
+        )
+        all_mean = np.vstack([self.mean_shape_, ext_shapes.mean(0)])
+        n_face = len(self.mean_shape_)
+        hull = _hull_ring(self.mean_shape_)
+        constraints = [(hull[i], hull[(i + 1) % len(hull)]) for i in range(len(hull))]
+        triangles = constrained_delaunay(all_mean, constraints)
+        outside = np.array([np.any(t >= n_face) for t in triangles])
+        # The extension's own reference frame: only the triangles outside the face, so the face
+        # model's appearance is untouched.
+        reference = ReferenceFrame.build(all_mean, triangles[outside])
+        coefficients = self.training_params_
+        shape_mean, shape_modes = extend_modes(ext_shapes.reshape(len(frames), -1), coefficients)
+        all_shapes = np.concatenate(
+            [frames.landmarks[:, self.point_index_], frames.landmarks[:, ext]], axis=1
+        )
+        appearances = np.stack(
+            [reference.sample(img, s).ravel() for img, s in zip(frames.images, all_shapes, strict=True)]
+        )
+        app_mean, app_modes = extend_modes(appearances, coefficients)
+        self.extension_ = {
+            "points": ext,
+            "reference": reference,
+            "shape_mean": shape_mean,
+            "shape_modes": shape_modes,
+            "appearance_mean": app_mean,
+            "appearance_modes": app_modes,
+        }
+
+    # ------------------------------------------------------------------ using
+    def to_model_frame(self, landmarks: np.ndarray) -> np.ndarray:
+        """A face's landmarks (V, 2) in the model frame, by the similarity that best fits the mean."""
+        return apply(similarity(landmarks, self.mean_shape_), landmarks)
+
+    def encode_normalised(self, shapes: np.ndarray, appearances: np.ndarray) -> np.ndarray:
+        """Parameters for model-frame shapes (n, 2V) and appearances (n, 3P): ndarray (n, n_modes)."""
+        s = np.atleast_2d(shapes) - self.mean_shape_.ravel()
+        a = np.atleast_2d(appearances) - self.mean_appearance_
+        out = []
+        for stage in self.stages_:
+            c = stage.coefficients(s, a, self.shape_weight_, self.laplacian_)
+            s, a = s - c @ stage.shape_modes, a - c @ stage.appearance_modes
+            out.append(c)
+        return np.hstack(out)
+
+    def encode(self, image: np.ndarray, landmarks: np.ndarray) -> np.ndarray:
+        """Parameters c of a frame with known landmarks.
+
+        Parameters
+        ----------
+        image : ndarray of shape (H, W, 3)
+        landmarks : ndarray of shape (n_points, 2)
+            All of the corpus's points, or just the model's V vertices.
+
+        Returns
+        -------
+        ndarray of shape (n_modes,)
+        """
+        points = landmarks[self.point_index_] if len(landmarks) != len(self.mean_shape_) else landmarks
+        shape = self.to_model_frame(points).ravel()
+        appearance = self.reference_.sample(image, points).ravel()
+        return self.encode_normalised(shape, appearance)[0]
+
+    def decode(self, params: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Shape (V, 2) in the model frame and appearance (P, 3) for parameters c (eqs. 1-2)."""
+        params = np.asarray(params, float)
+        shape = self.mean_shape_.ravel() + params @ self.shape_modes_
+        appearance = self.mean_appearance_ + params @ self.appearance_modes_
+        return shape.reshape(-1, 2), appearance.reshape(-1, 3)
+
+    def reconstruct_appearance(self, params: np.ndarray) -> np.ndarray:
+        """The generated appearance on the reference frame (P, 3), teeth included for ``full``."""
+        shape, appearance = self.decode(params)
+        if self.teeth_ is not None:
+            appearance = self.teeth_.fill_reference(self, shape, appearance)
+        return appearance
+
+    def render(
+        self,
+        params: np.ndarray,
+        size: tuple[int, int] | int | None = None,
+        placement: np.ndarray | None = None,
+        canvas: np.ndarray | None = None,
+    ) -> np.ndarray:
+        """An RGB frame for parameters c.
+
+        Parameters
+        ----------
+        params : ndarray of shape (n_modes,)
+        size : (width, height) or int, optional
+            Defaults to the training frames' size; the backdrop is resized to it.
+        placement : ndarray of shape (2, 3), optional
+            Model frame -> image; defaults to ``placement_`` (scaled with ``size``).
+
+        Returns
+        -------
+        ndarray of shape (height, width, 3), uint8
+        """
+        backdrop = self.backdrop_
+        scale = 1.0
+        if size is not None:
+            width, height = (size, size) if np.isscalar(size) else size
+            if (width, height) != (backdrop.shape[1], backdrop.shape[0]):
+                import cv2
+
+                scale = width / backdrop.shape[1]
+                backdrop = cv2.resize(backdrop, (width, height), interpolation=cv2.INTER_AREA)
+        if placement is None:
+            placement = self.placement_ * scale
+        frame = backdrop.astype(np.float32) if canvas is None else canvas
+        shape, appearance = self.decode(params)
+        image_shape = apply(placement, shape)
+        if self.extension_ is not None:
+            ext = self.extension_
+            ext_points = (ext["shape_mean"] + params @ ext["shape_modes"]).reshape(-1, 2)
+            all_points = np.vstack([image_shape, apply(placement, ext_points)])
+            ext_app = ext["appearance_mean"] + params @ ext["appearance_modes"]
+            ext["reference"].paint(frame, ext_app, all_points)
+        skip = None
+        if self.teeth_ is not None:
+            self.teeth_.paint(frame, shape, placement)
+            skip = self.openings_.get("lips_inner")
+        self.reference_.paint(frame, appearance, image_shape, skip=skip)
+        return np.clip(frame + 0.5, 0, 255).astype(np.uint8)
+
+    def landmarks(self, params: np.ndarray, placement: np.ndarray | None = None) -> np.ndarray:
+        """The model's vertices in the image for parameters c: ndarray of shape (V, 2)."""
+        shape, _ = self.decode(params)
+        return apply(self.placement_ if placement is None else placement, shape)
+
+
+def _renumber(points: list[int], index: np.ndarray) -> list[int]:
+    lookup = {int(p): i for i, p in enumerate(index)}
+    return [lookup[p] for p in points]
+
+
+def _translation(delta) -> np.ndarray:
+    """A (3, 3)-compatible (2, 3) matrix for translating by ``delta`` before a transform."""
+    return np.array([[1.0, 0, delta[0]], [0, 1.0, delta[1]], [0, 0, 1.0]])
+
+
+def _shape_weight(shape_res, app_res) -> float:
+    from synthesis.aam.pca import shape_weight
+
+    return shape_weight(float(np.sum(shape_res.var(0))), float(np.sum(app_res.var(0))))
+
+
+def _split(n_deform: int) -> tuple[int, int]:
+    """The paper's 8 lower and 6 upper modes, scaled to other totals."""
+    lower = int(round(n_deform * 8 / 14))
+    lower = min(max(lower, 1), n_deform - 1)
+    return lower, n_deform - lower
+
+
+def _hull_ring(points: np.ndarray) -> list[int]:
+    from scipy.spatial import ConvexHull
+
+    return [int(i) for i in ConvexHull(points).vertices]

@@ -1,0 +1,144 @@
+"""Static teeth (paper section 3.5): one fixed texture per row, displaced with a vertex.
+
+The upper row moves with a skull vertex (the middle of the nose base) and the lower row with the
+chin; both are cut out of the training frame whose mouth is widest open. They are drawn, over a
+dark cavity, before the face, whose mouth opening is left transparent, so the lips occlude them.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from synthesis.aam.procrustes import apply, invert, similarity
+
+
+@dataclass
+class StaticTeeth:
+    """Teeth sprites in the model frame.
+
+    Attributes
+    ----------
+    sprites : ndarray of shape (2, h, w, 4), float32
+        Upper and lower rows as RGBA over the model frame, as they were in the source frame.
+    anchors : ndarray of shape (2, 2)
+        The anchor vertices' positions in the source frame (model frame).
+    anchor_vertices : (int, int)
+        Model vertex indices that carry the upper and lower rows.
+    cavity : ndarray of shape (3,)
+        RGB of the mouth's interior.
+    lips_inner : list of int
+    """
+
+    sprites: np.ndarray
+    anchors: np.ndarray
+    anchor_vertices: tuple[int, int]
+    cavity: np.ndarray
+    lips_inner: list[int]
+
+    @classmethod
+    def from_frames(cls, model, sample) -> StaticTeeth:
+        groups = model.groups_
+        inner = groups["lips_inner"]
+        upper_lip, lower_lip = inner[1:6], inner[11:6:-1]
+        shapes = sample.landmarks[:, model.point_index_]
+        normalised = np.stack([model.to_model_frame(s) for s in shapes])
+        gaps = (normalised[:, lower_lip, 1] - normalised[:, upper_lip, 1]).mean(1)
+        j = int(np.argmax(gaps))
+        to_image = similarity(model.mean_shape_, shapes[j])
+        width, height = model.reference_.size
+        image = cv2.warpAffine(
+            sample.images[j].astype(np.float32),
+            invert(to_image),
+            (width, height),
+            flags=cv2.INTER_LINEAR,
+            borderMode=cv2.BORDER_REPLICATE,
+        )
+        shape = normalised[j]
+        mask = np.zeros((height, width), np.uint8)
+        cv2.fillPoly(mask, [np.round(shape[inner] * 16).astype(np.int32)], 255, cv2.LINE_AA, shift=4)
+        mask = cv2.erode(mask, np.ones((2, 2), np.uint8)).astype(np.float32) / 255
+        top, bottom = shape[upper_lip, 1].mean(), shape[lower_lip, 1].mean()
+        split = top + 0.55 * (bottom - top)
+        ys = np.arange(height, dtype=np.float32)[:, None]
+        upper_alpha = mask * np.clip(split - ys, 0, 1)
+        lower_alpha = mask * np.clip(ys - split, 0, 1)
+        inside = mask > 0.5
+        values = image[inside]
+        brightness = values.mean(1)
+        cavity = (
+            values[brightness <= np.quantile(brightness, 0.2)].mean(0) if len(values) else np.full(3, 40.0)
+        )
+        sprites = np.stack([np.dstack([image, upper_alpha]), np.dstack([image, lower_alpha])]).astype(
+            np.float32
+        )
+        anchor_vertices = (groups["nose_base"][2], groups["face_edge"][len(groups["face_edge"]) // 2])
+        anchors = shape[list(anchor_vertices)]
+        return cls(sprites, anchors, anchor_vertices, cavity.astype(np.float32), inner)
+
+    def _layer(self, shape: np.ndarray, transform: np.ndarray, size: tuple[int, int], origin=(0.0, 0.0)):
+        """Cavity and both rows composited for ``shape`` (model frame), seen through ``transform``
+        (model frame -> output), over an output box of ``size`` whose top-left is ``origin``."""
+        width, height = size
+        shift = np.array([[1, 0, -origin[0]], [0, 1, -origin[1]]], float)
+        to_box = _compose(shift, transform)
+        layer = np.empty((height, width, 3), np.float32)
+        layer[:] = self.cavity
+        for sprite, anchor, vertex in zip(self.sprites, self.anchors, self.anchor_vertices, strict=True):
+            moved = _compose(
+                to_box,
+                np.array(
+                    [[1, 0, *(shape[vertex] - anchor)[:1]], [0, 1, *(shape[vertex] - anchor)[1:]]], float
+                ),
+            )
+            placed = cv2.warpAffine(sprite, moved, (width, height), flags=cv2.INTER_LINEAR)
+            alpha = placed[..., 3:4]
+            layer = layer * (1 - alpha) + placed[..., :3] * alpha
+        return layer
+
+    def paint(self, canvas: np.ndarray, shape: np.ndarray, placement: np.ndarray) -> None:
+        """Draw the mouth interior for ``shape`` (model frame) into ``canvas`` (float32, in place)."""
+        mouth = apply(placement, shape[self.lips_inner])
+        x0, y0 = np.floor(mouth.min(0)).astype(int) - 2
+        x1, y1 = np.ceil(mouth.max(0)).astype(int) + 3
+        height, width = canvas.shape[:2]
+        x0, y0, x1, y1 = max(x0, 0), max(y0, 0), min(x1, width), min(y1, height)
+        if x1 <= x0 or y1 <= y0:
+            return
+        layer = self._layer(shape, placement, (x1 - x0, y1 - y0), (x0, y0))
+        mask = np.zeros((y1 - y0, x1 - x0), np.uint8)
+        cv2.fillPoly(mask, [np.round((mouth - [x0, y0]) * 16).astype(np.int32)], 255, cv2.LINE_AA, shift=4)
+        alpha = cv2.dilate(mask, np.ones((3, 3), np.uint8)).astype(np.float32)[..., None] / 255
+        region = canvas[y0:y1, x0:x1]
+        region *= 1 - alpha
+        region += layer * alpha
+
+    def fill_reference(self, model, shape: np.ndarray, appearance: np.ndarray) -> np.ndarray:
+        """The appearance with its mouth-opening pixels replaced by the teeth seen for ``shape``."""
+        reference = model.reference_
+        opening = model.openings_.get("lips_inner")
+        if opening is None or not len(opening):
+            return appearance
+        inside = np.isin(reference.pixel_triangle, opening)
+        if not inside.any():
+            return appearance
+        positions = reference.source_positions(shape)[inside].astype(np.float32)
+        layer = self._layer(shape, np.array([[1.0, 0, 0], [0, 1.0, 0]]), reference.size)
+        values = cv2.remap(
+            layer,
+            positions[None, :, 0],
+            positions[None, :, 1],
+            cv2.INTER_LINEAR,
+            borderMode=cv2.BORDER_REPLICATE,
+        )[0]
+        out = np.array(appearance, np.float32, copy=True).reshape(-1, 3)
+        out[inside] = values
+        return out
+
+
+def _compose(outer: np.ndarray, inner: np.ndarray) -> np.ndarray:
+    """(2, 3) affine ``outer`` after ``inner``."""
+    full = np.vstack([inner, [0, 0, 1]])
+    return outer @ full
