@@ -7,6 +7,8 @@ __all__ = [
     "PiecewiseAffineWarp",
     "constrained_delaunay",
     "mesh_edges",
+    "rasterise",
     "triangle_affines",
     "triangles_inside",
+    "warp_into",
 ]
