@@ -16,6 +16,8 @@ from synthesis.errors import UsageError
 # name -> module; a command is listed here when its implementation lands.
 COMMANDS: dict[str, str] = {
     "record-corpus": "synthesis.commands.record_corpus",
+    "build-aam": "synthesis.commands.build_aam",
+    "reconstruction": "synthesis.commands.reconstruction",
 }
 
 EXIT_USAGE = 2

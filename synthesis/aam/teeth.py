@@ -1,7 +1,9 @@
 """Static teeth (paper section 3.5): one fixed texture per row, displaced with a vertex.
 
-The upper row moves with a skull vertex (the middle of the nose base) and the lower row with the
-chin; both are cut out of the training frame whose mouth is widest open. They are drawn, over a
+Each row is displaced with a virtual vertex at its centre: horizontally it follows the mouth
+corners (which share the teeth's depth, so head rotation moves them alike), vertically the upper
+row follows the nose base (the skull) and the lower row the chin (the jaw). Both rows are cut out
+of the training frame whose mouth is widest open. They are drawn, over a
 dark cavity, before the face, whose mouth opening is left transparent, so the lips occlude them.
 """
 
@@ -24,9 +26,9 @@ class StaticTeeth:
     sprites : ndarray of shape (2, h, w, 4), float32
         Upper and lower rows as RGBA over the model frame, as they were in the source frame.
     anchors : ndarray of shape (2, 2)
-        The anchor vertices' positions in the source frame (model frame).
-    anchor_vertices : (int, int)
-        Model vertex indices that carry the upper and lower rows.
+        The virtual vertices' positions in the source frame (model frame).
+    anchor_vertices : (int, int, int, int)
+        Model vertex indices: two mouth corners (x), the nose base centre (upper y), the chin (lower y).
     cavity : ndarray of shape (3,)
         RGB of the mouth's interior.
     lips_inner : list of int
@@ -34,7 +36,7 @@ class StaticTeeth:
 
     sprites: np.ndarray
     anchors: np.ndarray
-    anchor_vertices: tuple[int, int]
+    anchor_vertices: tuple[int, int, int, int]
     cavity: np.ndarray
     lips_inner: list[int]
 
@@ -74,9 +76,21 @@ class StaticTeeth:
         sprites = np.stack([np.dstack([image, upper_alpha]), np.dstack([image, lower_alpha])]).astype(
             np.float32
         )
-        anchor_vertices = (groups["nose_base"][2], groups["face_edge"][len(groups["face_edge"]) // 2])
-        anchors = shape[list(anchor_vertices)]
-        return cls(sprites, anchors, anchor_vertices, cavity.astype(np.float32), inner)
+        anchor_vertices = (
+            inner[0],
+            inner[6],
+            groups["nose_base"][2],
+            groups["face_edge"][len(groups["face_edge"]) // 2],
+        )
+        teeth = cls(sprites, np.zeros((2, 2)), anchor_vertices, cavity.astype(np.float32), inner)
+        teeth.anchors = teeth.anchor_points(shape)
+        return teeth
+
+    def anchor_points(self, shape: np.ndarray) -> np.ndarray:
+        """The upper and lower rows' virtual vertices for a model-frame shape: ndarray of shape (2, 2)."""
+        left, right, nose, chin = self.anchor_vertices
+        x = 0.5 * (shape[left, 0] + shape[right, 0])
+        return np.array([[x, shape[nose, 1]], [x, shape[chin, 1]]])
 
     def _layer(self, shape: np.ndarray, transform: np.ndarray, size: tuple[int, int], origin=(0.0, 0.0)):
         """Cavity and both rows composited for ``shape`` (model frame), seen through ``transform``
@@ -86,13 +100,8 @@ class StaticTeeth:
         to_box = _compose(shift, transform)
         layer = np.empty((height, width, 3), np.float32)
         layer[:] = self.cavity
-        for sprite, anchor, vertex in zip(self.sprites, self.anchors, self.anchor_vertices, strict=True):
-            moved = _compose(
-                to_box,
-                np.array(
-                    [[1, 0, *(shape[vertex] - anchor)[:1]], [0, 1, *(shape[vertex] - anchor)[1:]]], float
-                ),
-            )
+        for sprite, displacement in zip(self.sprites, self.anchor_points(shape) - self.anchors, strict=True):
+            moved = _compose(to_box, np.array([[1, 0, displacement[0]], [0, 1, displacement[1]]], float))
             placed = cv2.warpAffine(sprite, moved, (width, height), flags=cv2.INTER_LINEAR)
             alpha = placed[..., 3:4]
             layer = layer * (1 - alpha) + placed[..., :3] * alpha
@@ -116,7 +125,12 @@ class StaticTeeth:
         region += layer * alpha
 
     def fill_reference(self, model, shape: np.ndarray, appearance: np.ndarray) -> np.ndarray:
-        """The appearance with its mouth-opening pixels replaced by the teeth seen for ``shape``."""
+        """The appearance with its mouth-opening pixels replaced by what the model shows there.
+
+        The face is rendered over the teeth in the model frame, with its mouth opening left
+        transparent, and the mouth pixels are read back: where the lips are apart they show the
+        teeth and the cavity, and where they are closed (the opening has no area) the lips.
+        """
         reference = model.reference_
         opening = model.openings_.get("lips_inner")
         if opening is None or not len(opening):
@@ -126,6 +140,7 @@ class StaticTeeth:
             return appearance
         positions = reference.source_positions(shape)[inside].astype(np.float32)
         layer = self._layer(shape, np.array([[1.0, 0, 0], [0, 1.0, 0]]), reference.size)
+        reference.paint(layer, appearance, shape, skip=opening)
         values = cv2.remap(
             layer,
             positions[None, :, 0],
