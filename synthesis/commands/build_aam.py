@@ -12,7 +12,8 @@ def add_parser(subparsers, name: str) -> None:
     parser = subparsers.add_parser(
         name,
         help="build an active appearance model from a corpus",
-        description="Build one of the paper's AAMs from a corpus: base (Cootes et al.), decomp (pose and blink "
+        description="Build one of the paper's AAMs from a corpus: base (Cootes et al.), decomp (pose and "
+        "blink "
         "modes), regions (upper/lower face) or full (regions + static teeth + hair, ears and neck).",
     )
     parser.add_argument("corpus", type=Path, help="corpus directory (with corpus.json)")

@@ -13,7 +13,8 @@ def add_parser(subparsers, name: str) -> None:
     parser = subparsers.add_parser(
         name,
         help="measure each AAM's reconstruction error over a corpus (paper Fig. 3)",
-        description="Build every kind of AAM at several mode counts, measure the reconstruction error on every "
+        description="Build every kind of AAM at several mode counts, measure the reconstruction error on "
+        "every "
         "frame of the corpus, and write reconstruction.json, the Fig. 3(a)/(b) plots and Fig. 1 mode "
         "pictures into OUTDIR.",
     )
