@@ -17,7 +17,7 @@ import numpy as np
 from synthesis import __version__
 from synthesis.aam.decomposition import Stage
 from synthesis.aam.laplacian import laplacian_operator
-from synthesis.aam.model import AAM, OPENINGS
+from synthesis.aam.model import AAM, OPENINGS, joint_encoder
 from synthesis.aam.reference import ReferenceFrame
 from synthesis.aam.teeth import StaticTeeth
 from synthesis.errors import ModelFileError, UsageError
@@ -179,6 +179,7 @@ def _assemble(meta: dict, arrays: dict) -> AAM:
         )
     if model.appearance_modes_.shape[1] != 3 * reference.n_pixels:
         raise ValueError("appearance modes do not match the reference frame")
+    model.encoder_ = joint_encoder(model.shape_modes_, model.appearance_modes_, model.shape_weight_)
     model.laplacian_ = laplacian_operator(model.mean_shape_, triangles)
     model.openings_ = {
         name: triangles_inside(model.mean_shape_, triangles, model.groups_[name])

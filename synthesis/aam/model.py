@@ -122,6 +122,7 @@ class AAM:
             self._deformation_stage(shape_res, app_res)
         self.shape_modes_ = np.vstack([s.shape_modes for s in self.stages_])
         self.appearance_modes_ = np.vstack([s.appearance_modes for s in self.stages_])
+        self.encoder_ = joint_encoder(self.shape_modes_, self.appearance_modes_, self.shape_weight_)
         self.training_params_ = self.encode_normalised(norm_shapes, appearances)
         self.mode_sd_ = np.maximum(self.training_params_.std(0), 1e-9)
         self.backdrop_ = np.round(frames.images.mean(0)).astype(np.uint8)
@@ -257,10 +258,20 @@ class AAM:
         """A face's landmarks (V, 2) in the model frame, by the similarity that best fits the mean."""
         return apply(similarity(landmarks, self.mean_shape_), landmarks)
 
-    def encode_normalised(self, shapes: np.ndarray, appearances: np.ndarray) -> np.ndarray:
-        """Parameters for model-frame shapes (n, 2V) and appearances (n, 3P): ndarray (n, n_modes)."""
+    def encode_normalised(
+        self, shapes: np.ndarray, appearances: np.ndarray, sequential: bool = False
+    ) -> np.ndarray:
+        """Parameters for model-frame shapes (n, 2V) and appearances (n, 3P): ndarray (n, n_modes).
+
+        By default the parameters minimise the weighted reconstruction error over all modes at
+        once, so ``encode(decode(c)) == c``. With ``sequential=True`` they are found stage by stage
+        by the paper's rules (eq. 6 for pose, eq. 7 for blink, then the deformation modes), as the
+        model was built; the semantic modes are not orthogonal, so the two differ slightly.
+        """
         s = np.atleast_2d(shapes) - self.mean_shape_.ravel()
         a = np.atleast_2d(appearances) - self.mean_appearance_
+        if not sequential:
+            return np.hstack([self.shape_weight_ * s, a]) @ self.encoder_.T
         out = []
         for stage in self.stages_:
             c = stage.coefficients(s, a, self.shape_weight_, self.laplacian_)
@@ -352,6 +363,11 @@ class AAM:
         """The model's vertices in the image for parameters c: ndarray of shape (V, 2)."""
         shape, _ = self.decode(params)
         return apply(self.placement_ if placement is None else placement, shape)
+
+
+def joint_encoder(shape_modes: np.ndarray, appearance_modes: np.ndarray, shape_weight: float) -> np.ndarray:
+    """Pseudo-inverse of the weighted, stacked modes: ndarray of shape (n_modes, 2V + 3P)."""
+    return np.linalg.pinv(np.hstack([shape_weight * shape_modes, appearance_modes]).T)
 
 
 def _renumber(points: list[int], index: np.ndarray) -> list[int]:

@@ -67,7 +67,13 @@ class HeadModel:
         return self.depth_fn(np.asarray(xy, float))
 
     @classmethod
-    def from_identity(cls, identity: Identity) -> HeadModel:
+    def from_identity(cls, identity: Identity, rest_vertices: np.ndarray | None = None) -> HeadModel:
+        """Build the head of ``identity``.
+
+        ``rest_vertices`` (the rig's rest shape) give each vertex its depth; where two vertices
+        meet at rest, such as the upper and lower lip of a closed mouth, they then share a depth and
+        stay together as the head turns. The photograph's own positions are used otherwise.
+        """
         pts = identity.points
         g = identity.group
         face_edge, hair = pts[g("face_edge")], pts[g("hair")]
@@ -105,7 +111,8 @@ class HeadModel:
         u = (xs - centre[0]) / radii[0]
         v = (ys - centre[1]) / radii[1]
         head_mask = np.clip((1 - u**2 - v**2) / 0.4, 0, 1) ** 2
-        vertex_depth = depth(identity.vertices) * identity.head_weight
+        at_rest = identity.vertices if rest_vertices is None else rest_vertices
+        vertex_depth = depth(at_rest) * identity.head_weight
         pivot = np.array([centre[0], chin + 0.03 * size, 0.0])
         rest_shade = AMBIENT + (1 - AMBIENT) * np.clip(normals @ LIGHT, 0, None)
         return cls(

@@ -49,7 +49,7 @@ class ActorRenderer:
         self.identity = identity or load_identity(size)
         self.size = self.identity.size
         self.rig = FaceRig(self.identity)
-        self.head = HeadModel.from_identity(self.identity)
+        self.head = HeadModel.from_identity(self.identity, self.rig.rest)
         self.warp = PiecewiseAffineWarp(self.identity.triangles, (self.size, self.size))
         self.texture = self.identity.texture.astype(np.float32)
         self._teeth_layers = self._teeth_sprites()

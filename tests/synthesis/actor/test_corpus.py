@@ -200,3 +200,13 @@ def test_existing_output_is_refused_and_left_alone(tmp_path):
     with pytest.raises(UsageError, match="exists and is not empty"):
         record_corpus(out, sentences_per_emotion=1)
     assert [p.name for p in out.iterdir()] == ["keep.txt"]
+
+
+def test_closed_lips_stay_closed_while_the_head_turns(small_corpus):
+    """Touching lips share one depth, so rotation cannot pull them apart or through each other."""
+    root, corpus = small_corpus
+    inner = corpus["point_groups"]["lips_inner"]
+    upper, lower = inner[1:6], inner[11:6:-1]
+    landmarks = np.load(root / clip(corpus, "rotation")["landmarks"])
+    gap = (landmarks[:, lower, 1] - landmarks[:, upper, 1]).mean(axis=1)
+    assert np.abs(gap).max() < 0.2
