@@ -25,7 +25,7 @@ from synthesis.aam.procrustes import apply, generalised_procrustes, invert, simi
 from synthesis.aam.reference import ReferenceFrame
 from synthesis.aam.teeth import StaticTeeth
 from synthesis.aam.training import Sample, TrainingSet
-from synthesis.geometry import constrained_delaunay, triangles_inside
+from synthesis.geometry import constrained_delaunay, triangles_inside, warp_into
 
 KINDS = ("base", "decomp", "regions", "full")
 OPENINGS = ("eye_left", "eye_right", "lips_inner")
@@ -343,21 +343,55 @@ class AAM:
                 backdrop = cv2.resize(backdrop, (width, height), interpolation=cv2.INTER_AREA)
         if placement is None:
             placement = self.placement_ * scale
-        frame = backdrop.astype(np.float32) if canvas is None else canvas
+        if canvas is not None:
+            frame = canvas
+        elif scale == 1.0:
+            frame = self._backdrop_float().copy()
+        else:
+            frame = backdrop.astype(np.float32)
         shape, appearance = self.decode(params)
         image_shape = apply(placement, shape)
-        if self.extension_ is not None:
-            ext = self.extension_
-            ext_points = (ext["shape_mean"] + params @ ext["shape_modes"]).reshape(-1, 2)
-            all_points = np.vstack([image_shape, apply(placement, ext_points)])
-            ext_app = ext["appearance_mean"] + params @ ext["appearance_modes"]
-            ext["reference"].paint(frame, ext_app, all_points)
         skip = None
         if self.teeth_ is not None:
             self.teeth_.paint(frame, shape, placement)
             skip = self.openings_.get("lips_inner")
-        self.reference_.paint(frame, appearance, image_shape, skip=skip)
-        return np.clip(frame + 0.5, 0, 255).astype(np.uint8)
+        if self.extension_ is None:
+            self.reference_.paint(frame, appearance, image_shape, skip=skip)
+        else:
+            # Face and extension in one warp, from an atlas holding both reference frames: they
+            # share the face outline, so one pass also leaves no seam between them.
+            ext = self.extension_
+            ext_points = (ext["shape_mean"] + params @ ext["shape_modes"]).reshape(-1, 2)
+            atlas = self._atlas()
+            image = np.zeros((atlas["size"][1], atlas["size"][0], 3), np.float32)
+            (w1, h1), (w2, h2), top = self.reference_.size, ext["reference"].size, atlas["top"]
+            image[:h1, :w1] = self.reference_.to_image(appearance)
+            ext_app = ext["appearance_mean"] + params @ ext["appearance_modes"]
+            image[top : top + h2, :w2] = ext["reference"].to_image(ext_app)
+            dst = np.vstack([image_shape, image_shape, apply(placement, ext_points)])
+            warp_into(frame, image, atlas["src"], dst, atlas["triangles"], skip=skip)
+        np.add(frame, 0.5, out=frame)
+        return np.clip(frame, 0, 255, out=frame).astype(np.uint8)
+
+    def _backdrop_float(self) -> np.ndarray:
+        if getattr(self, "_backdrop_cache", None) is None:
+            self._backdrop_cache = self.backdrop_.astype(np.float32)
+        return self._backdrop_cache
+
+    def _atlas(self) -> dict:
+        """Source layout of the combined face + extension warp (face frame on top)."""
+        if getattr(self, "_atlas_cache", None) is None:
+            face, ext = self.reference_, self.extension_["reference"]
+            top = face.size[1] + 4
+            n_face = len(face.shape)
+            self._atlas_cache = {
+                "size": (max(face.size[0], ext.size[0]), top + ext.size[1]),
+                "top": top,
+                # vertices: the face frame's, then the extension frame's own (face outline included)
+                "src": np.vstack([face.shape, ext.shape + [0, top]]),
+                "triangles": np.vstack([face.triangles, ext.triangles + n_face]),
+            }
+        return self._atlas_cache
 
     def landmarks(self, params: np.ndarray, placement: np.ndarray | None = None) -> np.ndarray:
         """The model's vertices in the image for parameters c: ndarray of shape (V, 2)."""
