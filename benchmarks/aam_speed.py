@@ -101,7 +101,6 @@ def main() -> None:
         for i, (image, landmarks) in enumerate(tests):
             cv2.imwrite(str(scratch / "test" / f"{i:03d}.png"), cv2.cvtColor(image, cv2.COLOR_RGB2BGR))
             write_pts(scratch / "test" / f"{i:03d}.pts", landmarks[face])
-        n_pixels = ours["base"][2]
         width, height = AAM("base").fit(data).reference_.size
         diagonal = float(np.hypot(width, height))
         python = ensure_peer()
@@ -146,7 +145,6 @@ def main() -> None:
             f"encode x{peer['encode_s'] / base_encode:.1f}  (menpofit's instance() draws only the reference "
             "frame; ours draws the whole frame)"
         )
-    del n_pixels
 
 
 if __name__ == "__main__":

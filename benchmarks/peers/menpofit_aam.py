@@ -37,7 +37,7 @@ def main():
     build = time.perf_counter() - start
     shape_model, appearance_model = aam.shape_models[0], aam.appearance_models[0]
     template = appearance_model.mean()
-    source = template.landmarks[list(template.landmarks.keys())[0]]
+    source = template.landmarks[next(iter(template.landmarks.keys()))]
     rng = np.random.default_rng(0)
     weights = rng.standard_normal((repeats, n_modes))
     start = time.perf_counter()
