@@ -58,13 +58,7 @@ class PiecewiseAffineWarp:
 
     def triangle_map(self, dst: np.ndarray) -> np.ndarray:
         """Rasterise the destination mesh: ndarray of shape (height, width), int32 triangle index or -1."""
-        width, height = self.size
-        index = np.full((height, width), -1, np.int32)
-        # Fixed-point vertices (4 fractional bits) so that sub-pixel positions rasterise exactly.
-        pts = np.round(np.asarray(dst) * 16).astype(np.int32)
-        for t, tri in enumerate(self.triangles):
-            cv2.fillConvexPoly(index, pts[tri], int(t), lineType=cv2.LINE_8, shift=4)
-        return index
+        return rasterise(dst, self.triangles, self.size)
 
     def maps(self, src: np.ndarray, dst: np.ndarray, index: np.ndarray | None = None):
         """Source coordinates for every destination pixel.
@@ -106,12 +100,20 @@ def rasterise(points: np.ndarray, triangles: np.ndarray, size: tuple[int, int], 
     ndarray of shape (height, width), int32
         -1 where no triangle covers the pixel; later triangles overwrite earlier ones.
     """
+    return _rasterise_labels(points, triangles, size, origin).astype(np.int32) - 1
+
+
+def _rasterise_labels(points, triangles, size, origin) -> np.ndarray:
+    """As :func:`rasterise`, but triangle t is labelled t + 1 and uncovered pixels 0, in 16 bits
+    (half the memory traffic of 32-bit labels, and no -1 to fill first)."""
+    if len(triangles) >= 65535:
+        raise ValueError(f"{len(triangles)} triangles exceed 16-bit labels")
     width, height = size
-    index = np.full((height, width), -1, np.int32)
+    labels = np.zeros((height, width), np.uint16)
     pts = np.round((np.asarray(points, float) - np.asarray(origin, float)) * 16).astype(np.int32)
     for t, tri in enumerate(triangles):
-        cv2.fillConvexPoly(index, pts[tri], int(t), lineType=cv2.LINE_8, shift=4)
-    return index
+        cv2.fillConvexPoly(labels, pts[tri], t + 1, lineType=cv2.LINE_8, shift=4)
+    return labels
 
 
 def warp_into(
@@ -145,16 +147,22 @@ def warp_into(
     y1 = min(int(np.ceil(dst[:, 1].max())) + 2, height)
     if x1 <= x0 or y1 <= y0:
         return canvas
-    index = rasterise(dst, triangles, (x1 - x0, y1 - y0), (x0, y0))
-    affines = triangle_affines(np.asarray(src, float), np.asarray(dst, float), triangles).astype(np.float32)
-    padded = np.concatenate([affines, np.zeros((1, 2, 3), np.float32)])
-    a = padded[index]
-    ys, xs = np.mgrid[y0:y1, x0:x1].astype(np.float32)
-    map_x = a[..., 0, 0] * xs + a[..., 0, 1] * ys + a[..., 0, 2]
-    map_y = a[..., 1, 0] * xs + a[..., 1, 1] * ys + a[..., 1, 2]
-    inside = index >= 0
+    labels = _rasterise_labels(dst, triangles, (x1 - x0, y1 - y0), (x0, y0))
+    # Affines relative to the box's origin, one coefficient array each (a leading row of zeros for
+    # uncovered pixels, label 0), gathered by label and combined with broadcast pixel offsets.
+    box_dst = np.asarray(dst, float) - (x0, y0)
+    affines = triangle_affines(np.asarray(src, float), box_dst, triangles).astype(np.float32)
+    coefficients = np.concatenate([np.zeros((1, 6), np.float32), affines.reshape(-1, 6)]).T.copy()
+    xs = np.arange(x1 - x0, dtype=np.float32)[None, :]
+    ys = np.arange(y1 - y0, dtype=np.float32)[:, None]
+    a00, a01, a02, a10, a11, a12 = (np.take(c, labels) for c in coefficients)
+    map_x = a00 * xs + a01 * ys + a02
+    map_y = a10 * xs + a11 * ys + a12
+    keep = np.ones(len(triangles) + 1, bool)
+    keep[0] = False  # label 0: no triangle
     if skip is not None and len(skip):
-        inside &= ~np.isin(index, skip)
+        keep[np.asarray(skip) + 1] = False
+    inside = keep[labels]
     warped = cv2.remap(image, map_x, map_y, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
     alpha = inside.astype(np.float32)
     if feather:
