@@ -1,5 +1,19 @@
-"""Text front-end: speech audio and timed phones from espeak-ng."""
+"""Text front-end: normalisation, speech audio and timed phones from espeak-ng, full contexts."""
 
+from synthesis.frontend.analysis import Utterance, analyse
 from synthesis.frontend.espeak import Phone, Prosody, SpeechResult, speak
+from synthesis.frontend.labels import Context, TimedPhone, contexts
+from synthesis.frontend.normalise import normalise
 
-__all__ = ["Phone", "Prosody", "SpeechResult", "speak"]
+__all__ = [
+    "Context",
+    "Phone",
+    "Prosody",
+    "SpeechResult",
+    "TimedPhone",
+    "Utterance",
+    "analyse",
+    "contexts",
+    "normalise",
+    "speak",
+]

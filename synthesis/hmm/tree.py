@@ -1,0 +1,153 @@
+"""Decision-tree clustering of context-dependent Gaussians (as in HTS), on sufficient statistics.
+
+A tree splits a set of segments (context-dependent state occurrences) by yes/no questions about
+their contexts, greedily choosing the question with the largest gain in log-likelihood under
+diagonal Gaussians, and stops by the minimum description length criterion or when a leaf would
+fall below a minimum occupancy.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass
+class Stats:
+    """Per-segment sufficient statistics: occupancy n (S,), first moments (S, D), second (S, D)."""
+
+    n: np.ndarray
+    s1: np.ndarray
+    s2: np.ndarray
+
+
+@dataclass
+class Tree:
+    """A binary tree stored as arrays: ``question[i]`` (-1 at leaves), ``yes[i]``, ``no[i]``,
+    ``leaf[i]`` (the leaf number at leaves, -1 inside)."""
+
+    question: np.ndarray
+    yes: np.ndarray
+    no: np.ndarray
+    leaf: np.ndarray
+
+    @property
+    def n_leaves(self) -> int:
+        return int(self.leaf.max()) + 1
+
+    def leaves_of(self, answers: np.ndarray) -> np.ndarray:
+        """Leaf number of each context: ``answers`` of shape (n, n_questions) bool -> (n,) int."""
+        node = np.zeros(len(answers), int)
+        for _ in range(len(self.question)):
+            inner = self.question[node] >= 0
+            if not inner.any():
+                break
+            idx = np.nonzero(inner)[0]
+            take_yes = answers[idx, self.question[node[idx]]]
+            node[idx] = np.where(take_yes, self.yes[node[idx]], self.no[node[idx]])
+        return self.leaf[node]
+
+    def as_arrays(self, prefix: str) -> dict[str, np.ndarray]:
+        return {
+            f"{prefix}_question": self.question,
+            f"{prefix}_yes": self.yes,
+            f"{prefix}_no": self.no,
+            f"{prefix}_leaf": self.leaf,
+        }
+
+    @classmethod
+    def from_arrays(cls, arrays: dict, prefix: str) -> Tree:
+        return cls(*(arrays[f"{prefix}_{k}"].astype(int) for k in ("question", "yes", "no", "leaf")))
+
+
+def _log_likelihood(n: np.ndarray, s1: np.ndarray, s2: np.ndarray, floor: np.ndarray) -> np.ndarray:
+    """Maximised Gaussian log-likelihood (up to constants) of groups: -n/2 sum_d log var_d."""
+    n = np.maximum(n, 1e-12)
+    var = np.maximum(s2 / n[..., None] - (s1 / n[..., None]) ** 2, floor)
+    return -0.5 * n * np.sum(np.log(var), axis=-1)
+
+
+def grow_tree(
+    stats: Stats,
+    answers: np.ndarray,
+    *,
+    mdl_factor: float = 1.0,
+    min_occupancy: float = 10.0,
+    variance_floor: np.ndarray | None = None,
+    max_leaves: int = 512,
+) -> tuple[Tree, np.ndarray]:
+    """Grow a tree over segments.
+
+    Parameters
+    ----------
+    stats : Stats
+        Sufficient statistics of the S segments.
+    answers : ndarray of shape (S, Q), bool
+        Each segment's answer to each question.
+    mdl_factor : float
+        A split must gain more than ``mdl_factor * D * log(N)`` (MDL: D means and D variances per
+        new leaf, half a log N each).
+    min_occupancy : float
+        Neither child may have less occupancy than this.
+
+    Returns
+    -------
+    tree : Tree
+    leaf_of_segment : ndarray of shape (S,), int
+    """
+    n_total = float(stats.n.sum())
+    dims = stats.s1.shape[1]
+    floor = variance_floor if variance_floor is not None else np.full(dims, 1e-6)
+    threshold = mdl_factor * dims * np.log(max(n_total, 2.0))
+    answers_f = answers.astype(float)
+    # node bookkeeping: segments of each open leaf
+    nodes = [{"segments": np.arange(len(stats.n)), "question": -1, "yes": -1, "no": -1}]
+    open_leaves = [0]
+    while open_leaves and len([x for x in nodes if x["question"] < 0]) < max_leaves:
+        best = None
+        for node_id in open_leaves:
+            seg = nodes[node_id]["segments"]
+            n, s1, s2 = stats.n[seg], stats.s1[seg], stats.s2[seg]
+            a = answers_f[seg]  # (s, Q)
+            yes_n, yes_s1, yes_s2 = a.T @ n, a.T @ s1, a.T @ s2  # (Q,), (Q, D), (Q, D)
+            tot_n, tot_s1, tot_s2 = n.sum(), s1.sum(0), s2.sum(0)
+            no_n, no_s1, no_s2 = tot_n - yes_n, tot_s1 - yes_s1, tot_s2 - yes_s2
+            valid = (yes_n >= min_occupancy) & (no_n >= min_occupancy)
+            if not valid.any():
+                continue
+            parent = _log_likelihood(np.array(tot_n), tot_s1, tot_s2, floor)
+            gain = (
+                _log_likelihood(yes_n, yes_s1, yes_s2, floor)
+                + _log_likelihood(no_n, no_s1, no_s2, floor)
+                - parent
+            )
+            gain[~valid] = -np.inf
+            q = int(np.argmax(gain))
+            if gain[q] > threshold and (best is None or gain[q] > best[0]):
+                best = (float(gain[q]), node_id, q)
+        if best is None:
+            break
+        _, node_id, q = best
+        seg = nodes[node_id]["segments"]
+        take = answers[seg, q]
+        nodes[node_id].update(question=q, yes=len(nodes), no=len(nodes) + 1)
+        nodes.append({"segments": seg[take], "question": -1, "yes": -1, "no": -1})
+        nodes.append({"segments": seg[~take], "question": -1, "yes": -1, "no": -1})
+        open_leaves.remove(node_id)
+        open_leaves += [len(nodes) - 2, len(nodes) - 1]
+    leaf = np.full(len(nodes), -1)
+    leaf_of_segment = np.zeros(len(stats.n), int)
+    count = 0
+    for i, node in enumerate(nodes):
+        if node["question"] < 0:
+            leaf[i] = count
+            leaf_of_segment[node["segments"]] = count
+            count += 1
+    tree = Tree(
+        np.array([x["question"] for x in nodes]),
+        np.array([x["yes"] for x in nodes]),
+        np.array([x["no"] for x in nodes]),
+        leaf,
+    )
+    return tree, leaf_of_segment
