@@ -70,9 +70,7 @@ def main() -> None:
         for e, name in enumerate(corpus.index["emotions"]):
             rows = np.concatenate([np.full(c["frames"], c["emotion"] == name) for c in clips])
             if rows.any() and name != "neutral":
-                per_emotion.append(
-                    f"{name} {r_squared(params[rows][:, [2]], truth['eyelid_closure'][rows]):.2f}"
-                )
+                per_emotion.append(f"{name} {r_squared(params[rows][:, [2]], truth['eyelid_closure'][rows]):.2f}")
             del e
         print(
             f"{kind}: pose yaw R2={yaw:.3f} pitch R2={pitch:.3f}; lip-gap change over +-2 sd: "

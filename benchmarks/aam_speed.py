@@ -41,11 +41,7 @@ def ensure_peer() -> Path:
 
 def write_pts(path: Path, points) -> None:
     # iBUG .pts stores (x, y) with 1-based pixel centres; menpo reads it back as (y, x) internally.
-    lines = (
-        ["version: 1", f"n_points: {len(points)}", "{"]
-        + [f"{x + 1:.3f} {y + 1:.3f}" for x, y in points]
-        + ["}"]
-    )
+    lines = ["version: 1", f"n_points: {len(points)}", "{"] + [f"{x + 1:.3f} {y + 1:.3f}" for x, y in points] + ["}"]
     path.write_text("\n".join(lines) + "\n")
 
 
@@ -71,9 +67,7 @@ def main() -> None:
     data = TrainingSet.from_corpus(corpus)
     test_clips = corpus.clips("speech", "test")[:3]
     tests = [
-        (img, lm)
-        for clip in test_clips
-        for img, lm in zip(corpus.frames(clip), corpus.landmarks(clip), strict=True)
+        (img, lm) for clip in test_clips for img, lm in zip(corpus.frames(clip), corpus.landmarks(clip), strict=True)
     ]
     rng = np.random.default_rng(0)
     ours = {}

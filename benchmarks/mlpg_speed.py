@@ -77,12 +77,8 @@ def main() -> None:
         peer = json.loads(result.stdout.strip().splitlines()[-1]) if result.returncode == 0 else None
         interior = float(np.abs(np.load(o)[2:-2] - ours[2:-2]).max()) if peer else None
     print(f"date: {datetime.date.today()}  machine: {describe()}  (one core, one BLAS thread)")
-    print(
-        f"input: {args.frames} frames x {args.dims} dims (statics + deltas, random means, variances in [0.1, 1])"
-    )
-    print(
-        f"ours (banded Cholesky, dpbsv): {ours_s * 1e3:.3f} ms   max |ours - dense solve| = {dense_error:.2e}"
-    )
+    print(f"input: {args.frames} frames x {args.dims} dims (statics + deltas, random means, variances in [0.1, 1])")
+    print(f"ours (banded Cholesky, dpbsv): {ours_s * 1e3:.3f} ms   max |ours - dense solve| = {dense_error:.2e}")
     if peer:
         print(
             f"nnmnkwii mlpg:                 {peer['seconds'] * 1e3:.3f} ms   ratio ours/nnmnkwii = "

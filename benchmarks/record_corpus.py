@@ -52,9 +52,7 @@ def main() -> None:
                 str(args.fps),
             ]
             start = time.perf_counter()
-            subprocess.run(
-                command, cwd=ROOT, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL
-            )
+            subprocess.run(command, cwd=ROOT, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
             times.append(time.perf_counter() - start)
             corpus = json.loads((out / "corpus.json").read_text())
     frames = sum(c["frames"] for c in corpus["clips"])

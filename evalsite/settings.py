@@ -112,9 +112,7 @@ TEMPLATES = [
 ]
 
 _database_url = os.environ.get("DATABASE_URL")
-DATABASES = {
-    "default": parse_database_url(_database_url) if _database_url else sqlite_config(VAR_DIR / "db.sqlite3")
-}
+DATABASES = {"default": parse_database_url(_database_url) if _database_url else sqlite_config(VAR_DIR / "db.sqlite3")}
 DEFAULT_AUTO_FIELD = "django.db.models.BigAutoField"
 
 AUTH_PASSWORD_VALIDATORS = [

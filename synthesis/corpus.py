@@ -27,9 +27,7 @@ class Corpus:
         root = Path(root)
         path = root / "corpus.json"
         if not path.is_file():
-            raise UsageError(
-                f"{str(root)!r} is not a corpus: it has no corpus.json (record one with record-corpus)"
-            )
+            raise UsageError(f"{str(root)!r} is not a corpus: it has no corpus.json (record one with record-corpus)")
         try:
             index = json.loads(path.read_text())
         except (json.JSONDecodeError, UnicodeDecodeError) as error:
@@ -57,9 +55,7 @@ class Corpus:
 
     @cached_property
     def extension_points(self) -> np.ndarray:
-        return np.array(
-            sorted(i for g in self.index.get("extension_groups", []) for i in self.groups[g]), int
-        )
+        return np.array(sorted(i for g in self.index.get("extension_groups", []) for i in self.groups[g]), int)
 
     def clips(self, kind: str | None = None, split: str | None = None) -> list[dict]:
         return [

@@ -49,9 +49,7 @@ class VideoWriter:
         x264 constant rate factor (lower is better; 18 is visually lossless).
     """
 
-    def __init__(
-        self, path: Path, size: tuple[int, int], fps: float, audio: Path | None = None, crf: int = 18
-    ):
+    def __init__(self, path: Path, size: tuple[int, int], fps: float, audio: Path | None = None, crf: int = 18):
         import imageio_ffmpeg
 
         width, height = size
@@ -78,9 +76,7 @@ class VideoWriter:
     def write(self, frame: np.ndarray) -> None:
         """Append one frame: ndarray of shape (height, width, 3), uint8 RGB."""
         if frame.shape != (self.size[1], self.size[0], 3) or frame.dtype != np.uint8:
-            raise ValueError(
-                f"frame of shape {frame.shape} {frame.dtype} must be {self.size[::-1]} x 3 uint8"
-            )
+            raise ValueError(f"frame of shape {frame.shape} {frame.dtype} must be {self.size[::-1]} x 3 uint8")
         self._writer.send(np.ascontiguousarray(frame))
         self.frames += 1
 

@@ -75,9 +75,7 @@ class Stage:
     def coefficients(self, shape_residual, appearance_residual, shape_weight, laplacian=None) -> np.ndarray:
         """Coefficients of shape (n, k) for residuals of shape (n, 2V) and (n, 3P)."""
         if self.rule == LEAST_SQUARES:
-            stacked = np.hstack(
-                [shape_weight * np.atleast_2d(shape_residual), np.atleast_2d(appearance_residual)]
-            )
+            stacked = np.hstack([shape_weight * np.atleast_2d(shape_residual), np.atleast_2d(appearance_residual)])
             return stacked @ self.encoder.T
         lap = laplacian if self.rule == LAPLACIAN else None
         return mode_weights(shape_residual, appearance_residual, self.shape_modes, self.appearance_modes, lap)

@@ -82,11 +82,7 @@ def region_leakage(model: AAM) -> dict[str, float]:
         index = model.n_pose + model.n_blink + i
         move = np.linalg.norm(model.shape_modes_[index].reshape(-1, 2), axis=1) * model.mode_sd_[index]
         if region == 0:
-            out["lower_modes_on_upper"] = max(
-                out["lower_modes_on_upper"], float(move[upper_only].max(initial=0))
-            )
+            out["lower_modes_on_upper"] = max(out["lower_modes_on_upper"], float(move[upper_only].max(initial=0)))
         else:
-            out["upper_modes_on_lower"] = max(
-                out["upper_modes_on_lower"], float(move[lower_only].max(initial=0))
-            )
+            out["upper_modes_on_lower"] = max(out["upper_modes_on_lower"], float(move[lower_only].max(initial=0)))
     return out

@@ -41,9 +41,7 @@ def plot_sentence_errors(result, path: Path) -> None:
     figure, axes = plt.subplots(figsize=(5, 3.6), dpi=120)
     for kind, maxima in result.sentence_max_error.items():
         values = np.sort(maxima)
-        axes.step(
-            values, np.arange(1, len(values) + 1), where="post", label=f"AAM {kind}", color=COLOURS.get(kind)
-        )
+        axes.step(values, np.arange(1, len(values) + 1), where="post", label=f"AAM {kind}", color=COLOURS.get(kind))
     axes.set_xlabel(f"maximum error in the sentence ({result.modes[-1]} modes)")
     axes.set_ylabel("sentences below that error")
     axes.grid(alpha=0.3)
@@ -69,9 +67,7 @@ def mode_sheet(model, path: Path, n_modes: int = 3, side: int = 160) -> np.ndarr
             tile = cv2.resize(crop, (side, side), interpolation=cv2.INTER_AREA)
             label = f"{model.mode_names_[i]} {k:+d} sd" if k else f"{model.mode_names_[i]} mean"
             cv2.rectangle(tile, (0, side - 16), (side, side), (0, 0, 0), -1)
-            cv2.putText(
-                tile, label, (3, side - 4), cv2.FONT_HERSHEY_SIMPLEX, 0.4, (255, 255, 255), 1, cv2.LINE_AA
-            )
+            cv2.putText(tile, label, (3, side - 4), cv2.FONT_HERSHEY_SIMPLEX, 0.4, (255, 255, 255), 1, cv2.LINE_AA)
             tiles.append(tile)
         rows.append(np.hstack(tiles))
     sheet = np.vstack(rows)

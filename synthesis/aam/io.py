@@ -47,9 +47,7 @@ def save_model(model: AAM, path: Path) -> None:
         arrays[f"stage{i}_appearance"] = stage.appearance_modes
         if stage.encoder is not None:
             arrays[f"stage{i}_encoder"] = stage.encoder
-        stages.append(
-            {"rule": stage.rule, "modes": len(stage.shape_modes), "encoder": stage.encoder is not None}
-        )
+        stages.append({"rule": stage.rule, "modes": len(stage.shape_modes), "encoder": stage.encoder is not None})
     meta = {
         "format": FORMAT,
         "version": VERSION,
@@ -110,9 +108,7 @@ def load_model(path: Path) -> AAM:
         with np.load(path, allow_pickle=False) as data:
             arrays = {key: data[key] for key in data.files}
     except (zipfile.BadZipFile, OSError, ValueError, EOFError) as error:
-        raise ModelFileError(
-            f"{path} is not a readable model file ({error}): rebuild it with build-aam"
-        ) from error
+        raise ModelFileError(f"{path} is not a readable model file ({error}): rebuild it with build-aam") from error
     if META_KEY not in arrays:
         raise ModelFileError(f"{path} is an .npz file but not an AAM model (no metadata)")
     try:
@@ -143,18 +139,13 @@ def _assemble(meta: dict, arrays: dict) -> AAM:
     )
     triangles = arrays["triangles"].astype(np.int32)
     reference = ReferenceFrame.build(arrays["reference_shape"], triangles)
-    if (
-        not np.allclose(reference.shape, arrays["reference_shape"])
-        or list(reference.size) != meta["reference_size"]
-    ):
+    if not np.allclose(reference.shape, arrays["reference_shape"]) or list(reference.size) != meta["reference_size"]:
         raise ValueError("the reference frame does not match its stored layout")
     model.reference_ = reference
     model.mean_shape_ = reference.shape
     model.mean_appearance_ = arrays["mean_appearance"]
     if model.mean_appearance_.shape != (3 * reference.n_pixels,):
-        raise ValueError(
-            f"mean appearance has {model.mean_appearance_.size} values for {reference.n_pixels} pixels"
-        )
+        raise ValueError(f"mean appearance has {model.mean_appearance_.size} values for {reference.n_pixels} pixels")
     model.point_index_ = arrays["point_index"].astype(int)
     model.placement_ = arrays["placement"]
     model.backdrop_ = arrays["backdrop"]
@@ -168,15 +159,11 @@ def _assemble(meta: dict, arrays: dict) -> AAM:
     model.stages_ = []
     for i, stage in enumerate(meta["stages"]):
         encoder = arrays[f"stage{i}_encoder"] if stage["encoder"] else None
-        model.stages_.append(
-            Stage(stage["rule"], arrays[f"stage{i}_shape"], arrays[f"stage{i}_appearance"], encoder)
-        )
+        model.stages_.append(Stage(stage["rule"], arrays[f"stage{i}_shape"], arrays[f"stage{i}_appearance"], encoder))
     model.shape_modes_ = np.vstack([s.shape_modes for s in model.stages_])
     model.appearance_modes_ = np.vstack([s.appearance_modes for s in model.stages_])
     if model.shape_modes_.shape != (meta["n_modes"], 2 * len(reference.shape)):
-        raise ValueError(
-            f"shape modes of shape {model.shape_modes_.shape} do not match {meta['n_modes']} modes"
-        )
+        raise ValueError(f"shape modes of shape {model.shape_modes_.shape} do not match {meta['n_modes']} modes")
     if model.appearance_modes_.shape[1] != 3 * reference.n_pixels:
         raise ValueError("appearance modes do not match the reference frame")
     model.encoder_ = joint_encoder(model.shape_modes_, model.appearance_modes_, model.shape_weight_)
@@ -188,16 +175,11 @@ def _assemble(meta: dict, arrays: dict) -> AAM:
     }
     model.extension_ = model.teeth_ = None
     if meta["extension"]:
-        ext_reference = ReferenceFrame.build(
-            arrays["ext_reference_shape"], arrays["ext_triangles"].astype(np.int32)
-        )
+        ext_reference = ReferenceFrame.build(arrays["ext_reference_shape"], arrays["ext_triangles"].astype(np.int32))
         model.extension_ = {
             "points": arrays["ext_points"],
             "reference": ext_reference,
-            **{
-                k: arrays[f"ext_{k}"]
-                for k in ("shape_mean", "shape_modes", "appearance_mean", "appearance_modes")
-            },
+            **{k: arrays[f"ext_{k}"] for k in ("shape_mean", "shape_modes", "appearance_mean", "appearance_modes")},
         }
     if meta["teeth"]:
         model.teeth_ = StaticTeeth(

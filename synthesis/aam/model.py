@@ -237,9 +237,7 @@ class AAM:
         reference = ReferenceFrame.build(all_mean, triangles[outside])
         coefficients = self.training_params_
         shape_mean, shape_modes = extend_modes(ext_shapes.reshape(len(frames), -1), coefficients)
-        all_shapes = np.concatenate(
-            [frames.landmarks[:, self.point_index_], frames.landmarks[:, ext]], axis=1
-        )
+        all_shapes = np.concatenate([frames.landmarks[:, self.point_index_], frames.landmarks[:, ext]], axis=1)
         appearances = np.stack(
             [reference.sample(img, s).ravel() for img, s in zip(frames.images, all_shapes, strict=True)]
         )
@@ -258,9 +256,7 @@ class AAM:
         """A face's landmarks (V, 2) in the model frame, by the similarity that best fits the mean."""
         return apply(similarity(landmarks, self.mean_shape_), landmarks)
 
-    def encode_normalised(
-        self, shapes: np.ndarray, appearances: np.ndarray, sequential: bool = False
-    ) -> np.ndarray:
+    def encode_normalised(self, shapes: np.ndarray, appearances: np.ndarray, sequential: bool = False) -> np.ndarray:
         """Parameters for model-frame shapes (n, 2V) and appearances (n, 3P): ndarray (n, n_modes).
 
         By default the parameters minimise the weighted reconstruction error over all modes at
@@ -349,27 +345,25 @@ class AAM:
             frame = self._backdrop_float().copy()
         else:
             frame = backdrop.astype(np.float32)
-        shape, appearance = self.decode(params)
+        params = np.asarray(params, float)
+        shape = (self.mean_shape_.ravel() + params @ self.shape_modes_).reshape(-1, 2)
         image_shape = apply(placement, shape)
         skip = None
         if self.teeth_ is not None:
             self.teeth_.paint(frame, shape, placement)
             skip = self.openings_.get("lips_inner")
+        basis = self._texture_basis()
+        # The texture is linear in the parameters, ring of edge pixels included: one product.
+        texture = basis["mean"] + np.tensordot(params.astype(np.float32), basis["modes"], axes=1)
         if self.extension_ is None:
-            self.reference_.paint(frame, appearance, image_shape, skip=skip)
+            dst = image_shape
         else:
             # Face and extension in one warp, from an atlas holding both reference frames: they
             # share the face outline, so one pass also leaves no seam between them.
             ext = self.extension_
             ext_points = (ext["shape_mean"] + params @ ext["shape_modes"]).reshape(-1, 2)
-            atlas = self._atlas()
-            image = np.zeros((atlas["size"][1], atlas["size"][0], 3), np.float32)
-            (w1, h1), (w2, h2), top = self.reference_.size, ext["reference"].size, atlas["top"]
-            image[:h1, :w1] = self.reference_.to_image(appearance)
-            ext_app = ext["appearance_mean"] + params @ ext["appearance_modes"]
-            image[top : top + h2, :w2] = ext["reference"].to_image(ext_app)
             dst = np.vstack([image_shape, image_shape, apply(placement, ext_points)])
-            warp_into(frame, image, atlas["src"], dst, atlas["triangles"], skip=skip)
+        warp_into(frame, texture, basis["src"], dst, basis["triangles"], skip=skip)
         np.add(frame, 0.5, out=frame)
         return np.clip(frame, 0, 255, out=frame).astype(np.uint8)
 
@@ -378,20 +372,35 @@ class AAM:
             self._backdrop_cache = self.backdrop_.astype(np.float32)
         return self._backdrop_cache
 
-    def _atlas(self) -> dict:
-        """Source layout of the combined face + extension warp (face frame on top)."""
-        if getattr(self, "_atlas_cache", None) is None:
-            face, ext = self.reference_, self.extension_["reference"]
+    def _texture_basis(self) -> dict:
+        """The rendering texture as images: mean (h, w, 3) and one image per mode (M, h, w, 3),
+        float32, with the source mesh they are laid out on. For ``full`` the face frame and the
+        extension frame are stacked in one atlas (face on top)."""
+        if getattr(self, "_basis_cache", None) is not None:
+            return self._basis_cache
+        face = self.reference_
+        vectors = [self.mean_appearance_, *self.appearance_modes_]
+        if self.extension_ is None:
+            images = [face.to_image(v) for v in vectors]
+            src, triangles = face.shape, face.triangles
+        else:
+            ext = self.extension_
+            ext_ref = ext["reference"]
             top = face.size[1] + 4
-            n_face = len(face.shape)
-            self._atlas_cache = {
-                "size": (max(face.size[0], ext.size[0]), top + ext.size[1]),
-                "top": top,
-                # vertices: the face frame's, then the extension frame's own (face outline included)
-                "src": np.vstack([face.shape, ext.shape + [0, top]]),
-                "triangles": np.vstack([face.triangles, ext.triangles + n_face]),
-            }
-        return self._atlas_cache
+            width, height = max(face.size[0], ext_ref.size[0]), top + ext_ref.size[1]
+            ext_vectors = [ext["appearance_mean"], *ext["appearance_modes"]]
+            images = []
+            for face_vector, ext_vector in zip(vectors, ext_vectors, strict=True):
+                atlas = np.zeros((height, width, 3), np.float32)
+                atlas[: face.size[1], : face.size[0]] = face.to_image(face_vector)
+                atlas[top:, : ext_ref.size[0]] = ext_ref.to_image(ext_vector)
+                images.append(atlas)
+            # vertices: the face frame's, then the extension frame's own (face outline included)
+            src = np.vstack([face.shape, ext_ref.shape + [0, top]])
+            triangles = np.vstack([face.triangles, ext_ref.triangles + len(face.shape)])
+        stack = np.stack(images).astype(np.float32)
+        self._basis_cache = {"mean": stack[0], "modes": stack[1:], "src": src, "triangles": triangles}
+        return self._basis_cache
 
     def landmarks(self, params: np.ndarray, placement: np.ndarray | None = None) -> np.ndarray:
         """The model's vertices in the image for parameters c: ndarray of shape (V, 2)."""

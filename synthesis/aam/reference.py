@@ -114,9 +114,7 @@ class ReferenceFrame:
             grown = cv2.dilate(mask, np.ones((5, 5), np.uint8)).astype(bool) & ~mask.astype(bool)
             # Labels of the nearest zero pixel of (1 - mask), i.e. of the nearest inside pixel,
             # numbered 1.. in raster order, which is the order of self.pixels.
-            _, labels = cv2.distanceTransformWithLabels(
-                1 - mask, cv2.DIST_L2, 3, labelType=cv2.DIST_LABEL_PIXEL
-            )
+            _, labels = cv2.distanceTransformWithLabels(1 - mask, cv2.DIST_L2, 3, labelType=cv2.DIST_LABEL_PIXEL)
             ys, xs = np.nonzero(grown)
             self._ring_cache = (np.stack([xs, ys], 1), labels[ys, xs] - 1)
         return self._ring_cache

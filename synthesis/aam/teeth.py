@@ -70,12 +70,8 @@ class StaticTeeth:
         inside = mask > 0.5
         values = image[inside]
         brightness = values.mean(1)
-        cavity = (
-            values[brightness <= np.quantile(brightness, 0.2)].mean(0) if len(values) else np.full(3, 40.0)
-        )
-        sprites = np.stack([np.dstack([image, upper_alpha]), np.dstack([image, lower_alpha])]).astype(
-            np.float32
-        )
+        cavity = values[brightness <= np.quantile(brightness, 0.2)].mean(0) if len(values) else np.full(3, 40.0)
+        sprites = np.stack([np.dstack([image, upper_alpha]), np.dstack([image, lower_alpha])]).astype(np.float32)
         anchor_vertices = (
             inner[0],
             inner[6],

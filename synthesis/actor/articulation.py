@@ -137,9 +137,7 @@ def phone_class(name: str) -> tuple[str, ...]:
     return ("alveolar",)
 
 
-def viseme_curves(
-    phones: list[tuple[str, float, float]], n_frames: int, fps: float, gain: float = 1.0
-) -> np.ndarray:
+def viseme_curves(phones: list[tuple[str, float, float]], n_frames: int, fps: float, gain: float = 1.0) -> np.ndarray:
     """Articulatory control curves for timed phones.
 
     Parameters

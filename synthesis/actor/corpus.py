@@ -48,8 +48,7 @@ class CorpusPlan:
         n_train = sentences_per_emotion - n_test
         if n_test + n_train > len(sentence_list):
             raise UsageError(
-                f"--sentences-per-emotion {sentences_per_emotion} exceeds the "
-                f"{len(sentence_list)} shipped sentences"
+                f"--sentences-per-emotion {sentences_per_emotion} exceeds the {len(sentence_list)} shipped sentences"
             )
         test, pool = sentence_list[:n_test], sentence_list[n_test:]
         rows = []
@@ -93,13 +92,9 @@ def record_clip(
     landmarks = np.zeros((script.n_frames, renderer.identity.n_points, 2), np.float32)
     closure = np.zeros(script.n_frames, np.float32)
     lip_gap = np.zeros(script.n_frames, np.float32)
-    with VideoWriter(
-        clips / f"{clip_id}.mp4", (renderer.size, renderer.size), script.fps, audio_path
-    ) as video:
+    with VideoWriter(clips / f"{clip_id}.mp4", (renderer.size, renderer.size), script.fps, audio_path) as video:
         for i in range(script.n_frames):
-            controls = FrameControls(
-                script.visemes[i], script.emotion[i], float(script.blink[i]), script.pose[i]
-            )
+            controls = FrameControls(script.visemes[i], script.emotion[i], float(script.blink[i]), script.pose[i])
             frame, points = renderer.render(controls)
             video.write(frame)
             landmarks[i] = points

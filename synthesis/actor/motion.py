@@ -61,9 +61,7 @@ def head_motion(
     activity = gaussian_filter1d(activity.astype(float), max(0.2 * fps, 1))
     pose = np.zeros((n_frames, 5))
     for axis in range(3):
-        pose[:, axis] = (
-            style.bias[axis] + style.sd[axis] * smooth_noise(n_frames, fps, style.tau, rng) * activity
-        )
+        pose[:, axis] = style.bias[axis] + style.sd[axis] * smooth_noise(n_frames, fps, style.tau, rng) * activity
     for onset in stress_times:
         strength = style.nod * rng.uniform(0.6, 1.2)
         # A nod: down on the stressed syllable, with a small rebound and a glance sideways.

@@ -73,9 +73,7 @@ def contact_sheet(renderer: ActorRenderer, path: Path, side: int = 150) -> np.nd
         if closure is None:
             blink_row.append(np.zeros((side, side, 3), np.uint8))
         else:
-            blink_row.append(
-                _tile(renderer, FrameControls(np.zeros(5), neutral, closure, np.zeros(5)), name, side)
-            )
+            blink_row.append(_tile(renderer, FrameControls(np.zeros(5), neutral, closure, np.zeros(5)), name, side))
     rows.append(blink_row)
     sheet = np.vstack([np.hstack(row) for row in rows])
     if not cv2.imwrite(str(path), cv2.cvtColor(sheet, cv2.COLOR_RGB2BGR)):

@@ -120,9 +120,7 @@ class ActorRenderer:
             Before head motion.
         """
         actions = mixed_actions(controls.emotion)
-        face_frame, teeth = self.rig.deform(
-            np.asarray(controls.visemes, float), actions, float(controls.blink)
-        )
+        face_frame, teeth = self.rig.deform(np.asarray(controls.visemes, float), actions, float(controls.blink))
         yaw, pitch, roll, dx, dy = controls.pose
         vertices = self.head.move(face_frame, self.identity.head_weight, (yaw, pitch, roll), (dx, dy))
         moved_teeth = self.head.move(teeth, np.ones(2), (yaw, pitch, roll), (dx, dy), depth=self._teeth_depth)
@@ -178,9 +176,7 @@ class ActorRenderer:
         for layer, anchor_rest, anchor in zip(
             self._teeth_layers[::-1], self.rig.teeth_rest[::-1], teeth[::-1], strict=True
         ):
-            rotation = cv2.getRotationMatrix2D(
-                (float(anchor_rest[0]), float(anchor_rest[1])), -float(roll), 1.0
-            )
+            rotation = cv2.getRotationMatrix2D((float(anchor_rest[0]), float(anchor_rest[1])), -float(roll), 1.0)
             rotation[:, 2] += anchor - anchor_rest
             rotation[:, 2] -= (x0, y0)
             placed = cv2.warpAffine(layer, rotation, (x1 - x0, y1 - y0), flags=cv2.INTER_LINEAR)

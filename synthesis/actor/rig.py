@@ -207,9 +207,7 @@ class FaceRig:
             v[self.lower_outer, 1] += 0.75 * shift.mean()
             v[upper, 1] -= 1.5 * u * tuck
         v[lower, 1] = np.maximum(v[lower, 1], v[upper, 1])
-        v[self.outer_pairs[:, 1], 1] = np.maximum(
-            v[self.outer_pairs[:, 1], 1], v[self.outer_pairs[:, 0], 1] + 1.5 * u
-        )
+        v[self.outer_pairs[:, 1], 1] = np.maximum(v[self.outer_pairs[:, 1], 1], v[self.outer_pairs[:, 0], 1] + 1.5 * u)
         if blink > 0:
             for pairs in self.lid_pairs:
                 top, bottom = v[pairs[:, 0], 1].copy(), v[pairs[:, 1], 1].copy()

@@ -89,9 +89,7 @@ def blink_script(fps: float, duration: float = 6.0) -> ClipScript:
     return ClipScript("blink", "neutral", "", fps, **parts)
 
 
-def speech_script(
-    text: str, weights: np.ndarray, fps: float, size: int, rng: np.random.Generator
-) -> ClipScript:
+def speech_script(text: str, weights: np.ndarray, fps: float, size: int, rng: np.random.Generator) -> ClipScript:
     """A spoken sentence in the expression ``weights`` (ndarray of shape (6,)).
 
     The phone timings of espeak-ng's speech drive the articulation, so lips and audio agree; the

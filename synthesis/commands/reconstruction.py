@@ -20,9 +20,7 @@ def add_parser(subparsers, name: str) -> None:
     )
     parser.add_argument("corpus", type=Path)
     parser.add_argument("-o", "--output", type=Path, required=True, help="directory for the results")
-    parser.add_argument(
-        "--kinds", default=",".join(KINDS), help=f"comma-separated (default {','.join(KINDS)})"
-    )
+    parser.add_argument("--kinds", default=",".join(KINDS), help=f"comma-separated (default {','.join(KINDS)})")
     parser.add_argument("--max-modes", type=int, default=17)
     parser.add_argument("--train-frames", type=int, default=71)
     parser.set_defaults(run=run)

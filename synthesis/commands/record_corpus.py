@@ -18,9 +18,7 @@ def add_parser(subparsers, name: str) -> None:
     )
     parser.add_argument("out", type=Path, help="corpus directory to create (must not exist, or be empty)")
     parser.add_argument("--sentences-per-emotion", type=int, required=True, metavar="N")
-    parser.add_argument(
-        "--seed", type=int, default=0, help="random seed (default 0): one seed, identical files"
-    )
+    parser.add_argument("--seed", type=int, default=0, help="random seed (default 0): one seed, identical files")
     parser.add_argument("--size", type=int, default=256, help="frame side in pixels (default 256)")
     parser.add_argument("--fps", type=float, default=25, help="frame rate (default 25)")
     parser.add_argument(

@@ -56,9 +56,7 @@ class _Event(ctypes.Structure):
     ]
 
 
-_CALLBACK = ctypes.CFUNCTYPE(
-    ctypes.c_int, ctypes.POINTER(ctypes.c_short), ctypes.c_int, ctypes.POINTER(_Event)
-)
+_CALLBACK = ctypes.CFUNCTYPE(ctypes.c_int, ctypes.POINTER(ctypes.c_short), ctypes.c_int, ctypes.POINTER(_Event))
 
 
 @dataclass(frozen=True)
@@ -131,9 +129,7 @@ class _Engine:
         # espeak_Initialize wants the directory that *contains* espeak-ng-data.
         parent = str(data_path).rsplit("/espeak-ng-data", 1)[0]
         self.lib.espeak_Initialize.restype = ctypes.c_int
-        rate = self.lib.espeak_Initialize(
-            AUDIO_OUTPUT_SYNCHRONOUS, 100, parent.encode(), INITIALIZE_PHONEME_EVENTS
-        )
+        rate = self.lib.espeak_Initialize(AUDIO_OUTPUT_SYNCHRONOUS, 100, parent.encode(), INITIALIZE_PHONEME_EVENTS)
         if rate <= 0:
             raise RuntimeError(f"espeak-ng failed to initialise with data at {data_path}")
         self.sample_rate = rate

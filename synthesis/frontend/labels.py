@@ -111,9 +111,7 @@ def contexts(phones: list[TimedPhone]) -> list[Context]:
         ph = phrase_of[i]
         if ph <= 0:
             out.append(
-                Context(
-                    PAUSE, at(i - 2), at(i - 1), at(i + 1), at(i + 2), 0, False, 0, 0, 0, 0, 0, 0, 0, phrases
-                )
+                Context(PAUSE, at(i - 2), at(i - 1), at(i + 1), at(i + 2), 0, False, 0, 0, 0, 0, 0, 0, 0, phrases)
             )
             continue
         word_phones = phones_by_word[p.word]

@@ -83,23 +83,17 @@ def question_set(inventory: tuple[str, ...]) -> tuple[Question, ...]:
     questions: list[Question] = []
     for position in POSITIONS:
         for phone in inventory:
-            questions.append(
-                Question(f"{position}=={phone}", lambda c, p=position, q=phone: getattr(c, p) == q)
-            )
+            questions.append(Question(f"{position}=={phone}", lambda c, p=position, q=phone: getattr(c, p) == q))
         for cls, members in PHONETIC.items():
             questions.append(
-                Question(
-                    f"{position}-is-{cls}", lambda c, p=position, m=frozenset(members): getattr(c, p) in m
-                )
+                Question(f"{position}-is-{cls}", lambda c, p=position, m=frozenset(members): getattr(c, p) in m)
             )
         questions.append(Question(f"{position}-is-outside", lambda c, p=position: getattr(c, p) == OUTSIDE))
     visemes = sorted({v for phone in inventory for v in _viseme(phone)})
     for position in ("left", "phone", "right"):
         for viseme in visemes:
             questions.append(
-                Question(
-                    f"{position}-viseme-{viseme}", lambda c, p=position, v=viseme: v in _viseme(getattr(c, p))
-                )
+                Question(f"{position}-viseme-{viseme}", lambda c, p=position, v=viseme: v in _viseme(getattr(c, p)))
             )
     questions += [
         Question("stressed", lambda c: c.stress == 1),
@@ -108,13 +102,9 @@ def question_set(inventory: tuple[str, ...]) -> tuple[Question, ...]:
         Question("word-final", lambda c: c.phone_in_word == c.phones_in_word and c.phones_in_word > 0),
         Question("monosyllable", lambda c: c.syllables_in_word == 1),
         Question("first-syllable", lambda c: c.syllable_in_word == 1),
-        Question(
-            "last-syllable", lambda c: c.syllable_in_word == c.syllables_in_word and c.syllables_in_word > 0
-        ),
+        Question("last-syllable", lambda c: c.syllable_in_word == c.syllables_in_word and c.syllables_in_word > 0),
         Question("phrase-initial-word", lambda c: c.word_in_phrase == 1),
-        Question(
-            "phrase-final-word", lambda c: c.word_in_phrase == c.words_in_phrase and c.words_in_phrase > 0
-        ),
+        Question("phrase-final-word", lambda c: c.word_in_phrase == c.words_in_phrase and c.words_in_phrase > 0),
         Question("first-phrase", lambda c: c.phrase_in_sentence == 1),
         Question(
             "last-phrase",

@@ -30,9 +30,7 @@ def mesh_edges(triangles: np.ndarray) -> set[tuple[int, int]]:
     return edges
 
 
-def constrained_delaunay(
-    points: np.ndarray, constraints: list[tuple[int, int]], max_flips: int = 10000
-) -> np.ndarray:
+def constrained_delaunay(points: np.ndarray, constraints: list[tuple[int, int]], max_flips: int = 10000) -> np.ndarray:
     """Delaunay triangulation of ``points`` that contains every edge in ``constraints``.
 
     Parameters

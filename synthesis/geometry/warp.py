@@ -71,9 +71,7 @@ class PiecewiseAffineWarp:
         """
         if index is None:
             index = self.triangle_map(dst)
-        affines = triangle_affines(np.asarray(src, float), np.asarray(dst, float), self.triangles).astype(
-            np.float32
-        )
+        affines = triangle_affines(np.asarray(src, float), np.asarray(dst, float), self.triangles).astype(np.float32)
         # Pixels outside the mesh use an all-zero affine and are then marked -1.
         padded = np.concatenate([affines, np.zeros((1, 2, 3), np.float32)])
         a = padded[index]  # (H, W, 2, 3)

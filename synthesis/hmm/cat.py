@@ -142,10 +142,7 @@ class CATStream:
             leaf = leaves[:, 0]
             count = np.bincount(leaf, weights=n[rows], minlength=len(self.variances_[s]))
             total = np.stack(
-                [
-                    np.bincount(leaf, weights=squared[rows, d], minlength=len(count))
-                    for d in range(s1.shape[1])
-                ],
+                [np.bincount(leaf, weights=squared[rows, d], minlength=len(count)) for d in range(s1.shape[1])],
                 axis=1,
             )
             self.variances_[s] = np.maximum(total / np.maximum(count, 1e-9)[:, None], self.floor_)
@@ -164,9 +161,7 @@ class CATStream:
                 residual = s1[rows] - n[rows, None] * others  # sum over frames of (o - others)
                 weight = lam[:, k : k + 1] * precision
                 num = _scatter(leaves[:, k], weight * residual, len(self.means_[s][k]))
-                den = _scatter(
-                    leaves[:, k], lam[:, k : k + 1] * weight * n[rows, None], len(self.means_[s][k])
-                )
+                den = _scatter(leaves[:, k], lam[:, k : k + 1] * weight * n[rows, None], len(self.means_[s][k]))
                 keep = den > 1e-12
                 self.means_[s][k] = np.where(keep, num / np.where(keep, den, 1), self.means_[s][k])
 

@@ -91,9 +91,7 @@ def mlpg(means: np.ndarray, variances: np.ndarray, window: np.ndarray = DELTA_WI
         # the O(T) solve itself at these sizes.
         _, solution, info = dpbsv(bands[d], rhs[:, d], lower=0, overwrite_ab=1, overwrite_b=0)
         if info != 0:
-            raise np.linalg.LinAlgError(
-                f"MLPG system of dimension {d} is not positive definite (info={info})"
-            )
+            raise np.linalg.LinAlgError(f"MLPG system of dimension {d} is not positive definite (info={info})")
         out[:, d] = solution
     return out
 

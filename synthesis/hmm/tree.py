@@ -117,11 +117,7 @@ def grow_tree(
             if not valid.any():
                 continue
             parent = _log_likelihood(np.array(tot_n), tot_s1, tot_s2, floor)
-            gain = (
-                _log_likelihood(yes_n, yes_s1, yes_s2, floor)
-                + _log_likelihood(no_n, no_s1, no_s2, floor)
-                - parent
-            )
+            gain = _log_likelihood(yes_n, yes_s1, yes_s2, floor) + _log_likelihood(no_n, no_s1, no_s2, floor) - parent
             gain[~valid] = -np.inf
             q = int(np.argmax(gain))
             if gain[q] > threshold and (best is None or gain[q] > best[0]):

@@ -25,9 +25,7 @@ def test_check_deploy_with_production_variables_is_clean(tmp_path):
 
 def test_check_deploy_warns_about_debug(tmp_path):
     """The check above could fail: with DEBUG on, Django's deploy check complains."""
-    result = manage(
-        "check", "--deploy", env={**PRODUCTION, "DJANGO_DEBUG": "1", "EVALSITE_VAR_DIR": str(tmp_path)}
-    )
+    result = manage("check", "--deploy", env={**PRODUCTION, "DJANGO_DEBUG": "1", "EVALSITE_VAR_DIR": str(tmp_path)})
     assert "security.W018" in result.stderr + result.stdout
 
 

@@ -50,8 +50,7 @@ def test_every_synthesis_module_imports_without_django():
 
 def test_cli_help_runs_without_django():
     result = run_python(
-        "import runpy, sys; sys.argv = ['synthesis', '--help']; "
-        "runpy.run_module('synthesis', run_name='__main__')"
+        "import runpy, sys; sys.argv = ['synthesis', '--help']; runpy.run_module('synthesis', run_name='__main__')"
     )
     assert "usage: python -m synthesis" in result.stdout, result.stderr
 

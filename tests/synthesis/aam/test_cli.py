@@ -103,9 +103,7 @@ def test_reconstruction_bad_kinds(small_corpus, tmp_path):
 
 def test_mode_pictures_differ_along_the_mode(small_corpus, tmp_path):
     out = tmp_path / "m.npz"
-    assert (
-        run("build-aam", small_corpus[0], "-o", out, "--kind", "decomp", "--train-frames", 30).returncode == 0
-    )
+    assert run("build-aam", small_corpus[0], "-o", out, "--kind", "decomp", "--train-frames", 30).returncode == 0
     model = load_model(out)
     minus, plus = np.zeros(17), np.zeros(17)
     minus[0], plus[0] = -2 * model.mode_sd_[0], 2 * model.mode_sd_[0]

@@ -25,10 +25,7 @@ def test_rest_shape_has_the_mouth_closed(renderer):
 
 def test_lip_gap_is_linear_in_jaw_opening(renderer):
     rig = renderer.rig
-    gaps = [
-        rig.lip_gap(rig.deform(np.array([j, 0, 0, 0, 0.0]), np.zeros(len(ACTIONS)), 0)[0])
-        for j in (0.2, 0.4, 0.8)
-    ]
+    gaps = [rig.lip_gap(rig.deform(np.array([j, 0, 0, 0, 0.0]), np.zeros(len(ACTIONS)), 0)[0]) for j in (0.2, 0.4, 0.8)]
     # lower lip travels 14 units, upper lip lifts 8% of that
     per_unit = 14 * rig.unit * 1.08
     np.testing.assert_allclose(gaps, [0.2 * per_unit, 0.4 * per_unit, 0.8 * per_unit], rtol=1e-6)

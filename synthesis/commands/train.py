@@ -1,0 +1,46 @@
+"""``python -m synthesis train CORPUS --aam MODEL.npz -o VOICE``: train a voice."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+
+def add_parser(subparsers, name: str) -> None:
+    parser = subparsers.add_parser(
+        name,
+        help="train the CAT-HMM synthesis model (a voice) from a corpus and an AAM",
+        description="Encode every training sentence of CORPUS with the AAM, and train cluster-adaptive HMMs "
+        "(a bias cluster and one cluster per emotion, each with its own decision trees) over the AAM parameters "
+        "and their deltas, plus a duration model of the same structure. Writes the voice directory VOICE.",
+    )
+    parser.add_argument("corpus", type=Path)
+    parser.add_argument("--aam", type=Path, required=True, help="model file from build-aam")
+    parser.add_argument("-o", "--output", type=Path, required=True, help="voice directory to create")
+    parser.add_argument(
+        "--realign",
+        type=int,
+        default=0,
+        help="Viterbi re-alignment rounds of the states within each phone (default 0)",
+    )
+    parser.add_argument(
+        "--mdl",
+        type=float,
+        default=2.0,
+        help="MDL factor of the tree-growing criterion (default 2; larger gives smaller trees)",
+    )
+    parser.set_defaults(run=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from synthesis.voice import train_voice
+
+    voice = train_voice(
+        args.corpus, args.aam, args.output, realign=args.realign, mdl_factor=args.mdl, show_progress=True
+    )
+    info = voice.info
+    print(
+        f"wrote {args.output}: {info['sentences']} sentences, {info['phones']} phones, {info['leaves']} leaves, "
+        f"{info['seconds']:.0f} s"
+    )
+    return 0

@@ -1,0 +1,43 @@
+"""The embedded default voice: built from the default actor on first use and cached under var/."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+VAR_DIR = Path(os.environ.get("VTTS_VAR_DIR", Path(__file__).resolve().parents[1] / "var"))
+DEFAULT_SENTENCES_PER_EMOTION = 10
+DEFAULT_AAM_KIND = "full"
+
+
+def default_voice_dir() -> Path:
+    return VAR_DIR / "voices" / "default"
+
+
+def ensure_default_voice(show_progress: bool = True) -> Path:
+    """The default voice's directory, recording the corpus, building the AAM and training as needed."""
+    voice_dir = default_voice_dir()
+    if (voice_dir / "voice.json").is_file():
+        return voice_dir
+    from synthesis.aam import AAM, TrainingSet, save_model
+    from synthesis.actor.corpus import record_corpus
+    from synthesis.corpus import Corpus
+    from synthesis.voice import train_voice
+
+    corpus_dir = VAR_DIR / "corpus" / "default"
+    if not (corpus_dir / "corpus.json").is_file():
+        corpus_dir.parent.mkdir(parents=True, exist_ok=True)
+        progress = None
+        if show_progress:
+            from synthesis.commands.progress import frame_bar
+
+            progress = frame_bar("recording the default actor")
+        record_corpus(corpus_dir, sentences_per_emotion=DEFAULT_SENTENCES_PER_EMOTION, progress=progress, preview=True)
+    model_path = VAR_DIR / "models" / f"default-{DEFAULT_AAM_KIND}.npz"
+    if not model_path.is_file():
+        model_path.parent.mkdir(parents=True, exist_ok=True)
+        model = AAM(DEFAULT_AAM_KIND).fit(TrainingSet.from_corpus(Corpus.open(corpus_dir)))
+        save_model(model, model_path)
+    voice_dir.parent.mkdir(parents=True, exist_ok=True)
+    train_voice(corpus_dir, model_path, voice_dir, show_progress=show_progress)
+    return voice_dir

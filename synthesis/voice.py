@@ -1,0 +1,277 @@
+"""Voices: an AAM plus CAT-HMMs of its parameters and of state durations; and the Synthesizer that
+turns text and expression weights into video with speech.
+
+A voice is a directory: ``voice.json`` (format, version, inventory, training facts), ``aam.npz``
+(the face model) and ``cat.npz`` (trees, cluster means, variances, weights). No pickle anywhere.
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+import tempfile
+import zipfile
+from collections.abc import Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from synthesis import EMOTIONS, __version__
+from synthesis.aam import AAM, load_model, save_model
+from synthesis.errors import ModelFileError, UsageError
+from synthesis.hmm.cat import CATStream
+from synthesis.hmm.features import MODEL_RATE, to_video_rate
+from synthesis.hmm.tree import Tree
+
+VOICE_FORMAT = "vtts-voice"
+VOICE_VERSION = 1
+LEAD_IN = 0.2
+
+
+@dataclass
+class Voice:
+    aam: AAM
+    stream: CATStream
+    duration: CATStream
+    inventory: tuple[str, ...]
+    fps: float
+    info: dict = field(default_factory=dict)
+
+
+def _stream_arrays(stream: CATStream, prefix: str) -> tuple[dict, dict]:
+    arrays = {f"{prefix}_weights": stream.weights_}
+    for s in range(stream.n_states):
+        arrays[f"{prefix}_s{s}_variances"] = stream.variances_[s]
+        for k in range(stream.n_clusters):
+            arrays.update(stream.trees_[s][k].as_arrays(f"{prefix}_s{s}_c{k}"))
+            arrays[f"{prefix}_s{s}_c{k}_means"] = stream.means_[s][k]
+    meta = {
+        "n_states": stream.n_states,
+        "n_emotions": stream.n_emotions,
+        "log_likelihood": stream.log_likelihood_,
+    }
+    return arrays, meta
+
+
+def _stream_from(arrays: dict, meta: dict, prefix: str) -> CATStream:
+    stream = CATStream(meta["n_states"], meta["n_emotions"])
+    stream.weights_ = arrays[f"{prefix}_weights"]
+    stream.log_likelihood_ = meta["log_likelihood"]
+    stream.trees_, stream.means_, stream.variances_ = [], [], []
+    for s in range(stream.n_states):
+        stream.variances_.append(arrays[f"{prefix}_s{s}_variances"])
+        stream.trees_.append([Tree.from_arrays(arrays, f"{prefix}_s{s}_c{k}") for k in range(stream.n_clusters)])
+        stream.means_.append([arrays[f"{prefix}_s{s}_c{k}_means"] for k in range(stream.n_clusters)])
+    return stream
+
+
+def save_voice(voice: Voice, directory: Path) -> None:
+    """Write a voice directory atomically (a temporary directory beside it, then a rename)."""
+    directory = Path(directory)
+    if directory.exists() and (not directory.is_dir() or any(directory.iterdir())):
+        raise UsageError(f"output {str(directory)!r} exists and is not empty: choose a new directory")
+    if not directory.parent.is_dir():
+        raise UsageError(f"directory {str(directory.parent)!r} does not exist: create it first")
+    temporary = Path(tempfile.mkdtemp(prefix=f".{directory.name}.", suffix=".partial", dir=directory.parent))
+    try:
+        save_model(voice.aam, temporary / "aam.npz")
+        stream_arrays, stream_meta = _stream_arrays(voice.stream, "aam")
+        duration_arrays, duration_meta = _stream_arrays(voice.duration, "dur")
+        np.savez(temporary / "cat.npz", **stream_arrays, **duration_arrays)
+        meta = {
+            "format": VOICE_FORMAT,
+            "version": VOICE_VERSION,
+            "written_by": f"synthesis {__version__}",
+            "emotions": list(EMOTIONS),
+            "inventory": list(voice.inventory),
+            "fps": voice.fps,
+            "model_rate": MODEL_RATE,
+            "stream": stream_meta,
+            "duration": duration_meta,
+            "info": voice.info,
+        }
+        (temporary / "voice.json").write_text(json.dumps(meta, indent=1) + "\n")
+        if directory.exists():
+            directory.rmdir()
+        temporary.rename(directory)
+    except BaseException:
+        shutil.rmtree(temporary, ignore_errors=True)
+        raise
+
+
+def load_voice(directory: Path) -> Voice:
+    directory = Path(directory)
+    meta_path = directory / "voice.json"
+    if not meta_path.is_file():
+        raise UsageError(f"{str(directory)!r} is not a voice: it has no voice.json (train one with train)")
+    try:
+        meta = json.loads(meta_path.read_text())
+    except json.JSONDecodeError as error:
+        raise ModelFileError(f"{meta_path} is damaged ({error})") from error
+    if meta.get("format") != VOICE_FORMAT:
+        raise ModelFileError(f"{meta_path} is not a voice (format={meta.get('format')!r})")
+    if meta.get("version") != VOICE_VERSION:
+        raise ModelFileError(
+            f"{meta_path} has voice format version {meta.get('version')!r}; this software reads "
+            f"version {VOICE_VERSION}: retrain the voice"
+        )
+    if meta.get("emotions") != list(EMOTIONS) or meta.get("model_rate") != MODEL_RATE:
+        raise ModelFileError(f"{meta_path} was trained for other emotions or another frame rate")
+    aam = load_model(directory / "aam.npz")
+    try:
+        with np.load(directory / "cat.npz", allow_pickle=False) as data:
+            arrays = {k: data[k] for k in data.files}
+        stream = _stream_from(arrays, meta["stream"], "aam")
+        duration = _stream_from(arrays, meta["duration"], "dur")
+    except (OSError, zipfile.BadZipFile, KeyError, ValueError) as error:
+        raise ModelFileError(
+            f"{directory / 'cat.npz'} is damaged or incomplete ({error}): retrain the voice"
+        ) from error
+    if stream.means_[0][0].shape[1] != 2 * aam.n_modes:
+        raise ModelFileError(
+            f"{directory}: the HMMs model {stream.means_[0][0].shape[1] // 2} parameters but the AAM has {aam.n_modes}"
+        )
+    return Voice(aam, stream, duration, tuple(meta["inventory"]), float(meta["fps"]), meta.get("info", {}))
+
+
+@dataclass
+class Synthesis:
+    """One synthesised clip: parameters per video frame, the audio, and the frames on demand."""
+
+    params: np.ndarray  # (n_frames, n_modes)
+    audio: np.ndarray  # (n_samples,) int16, n_frames / fps seconds
+    sample_rate: int
+    fps: float
+    phones: list
+    size: int
+    aam: AAM
+
+    @property
+    def n_frames(self) -> int:
+        return len(self.params)
+
+    def frames(self) -> Iterator[np.ndarray]:
+        """Rendered frames in order, one at a time (a clip never has to fit in memory)."""
+        for p in self.params:
+            yield self.aam.render(p, self.size)
+
+    def landmarks(self) -> np.ndarray:
+        """Model-frame landmarks of every frame: (n_frames, V, 2)."""
+        return np.stack([self.aam.decode(p)[0] for p in self.params])
+
+
+class Synthesizer:
+    """Load a voice once; synthesise many clips.
+
+    Parameters
+    ----------
+    voice : Voice or path to a voice directory
+    """
+
+    def __init__(self, voice: Voice | Path | str):
+        self.voice = voice if isinstance(voice, Voice) else load_voice(Path(voice))
+
+    def synthesize(
+        self,
+        text: str,
+        weights: dict[str, float] | np.ndarray,
+        *,
+        durations: str = "audio",
+        fps: float | None = None,
+        size: int | None = None,
+    ) -> Synthesis:
+        """Parameters and speech for ``text`` in the expression ``weights``.
+
+        Parameters
+        ----------
+        weights : dict of emotion name to weight, or ndarray of shape (6,)
+        durations : {"audio", "model"}
+            Phone durations from espeak-ng's speech (lips and audio agree), or from the voice's
+            duration model (for video without audio).
+        """
+        from synthesis.actor.expression import emotion_vector, prosody_for
+        from synthesis.frontend.analysis import analyse
+        from synthesis.hmm.generation import expression_lambda, generate_trajectory, phone_frames_from_times
+
+        try:
+            vector = emotion_vector(weights) if isinstance(weights, dict) else np.asarray(weights, float)
+        except ValueError as error:
+            raise UsageError(str(error)) from error
+        if durations not in ("audio", "model"):
+            raise UsageError(f"durations={durations!r} must be 'audio' or 'model'")
+        voice = self.voice
+        lam = expression_lambda(vector, voice.stream.weights_)
+        utterance = analyse(text, prosody_for(vector), lead_in=LEAD_IN)
+        frames = phone_frames_from_times(utterance.phones, utterance.duration) if durations == "audio" else None
+        static, used = generate_trajectory(
+            voice.stream, voice.duration, voice.inventory, utterance.contexts, frames, lam
+        )
+        fps = fps or voice.fps
+        seconds = sum(used) / MODEL_RATE
+        n_frames = max(int(np.ceil(seconds * fps - 1e-9)), 1)
+        params = to_video_rate(static, fps, n_frames) * voice.aam.mode_sd_
+        total = int(round(n_frames / fps * utterance.sample_rate))
+        audio = np.zeros(total, np.int16)
+        if durations == "audio":
+            audio[: min(total, len(utterance.audio))] = utterance.audio[:total]
+        size = size or int(voice.aam.backdrop_.shape[0])
+        return Synthesis(params, audio, utterance.sample_rate, fps, utterance.phones, size, voice.aam)
+
+
+def train_voice(
+    corpus_dir: Path,
+    aam_path: Path | AAM,
+    output: Path,
+    *,
+    realign: int = 0,
+    mdl_factor: float = 2.0,
+    show_progress: bool = False,
+) -> Voice:
+    """Train a voice from a corpus and an AAM and write it to ``output`` (a new directory)."""
+    import time
+
+    from synthesis.corpus import Corpus
+    from synthesis.hmm.training import N_STATES, prepare, train_streams
+
+    output = Path(output)
+    if output.exists() and (not output.is_dir() or any(output.iterdir())):
+        raise UsageError(f"output {str(output)!r} exists and is not empty: choose a new directory")
+    if not output.parent.is_dir():
+        raise UsageError(f"directory {str(output.parent)!r} does not exist: create it first")
+    if realign < 0:
+        raise UsageError(f"--realign {realign} must be >= 0")
+    if mdl_factor <= 0:
+        raise UsageError(f"--mdl {mdl_factor} must be > 0")
+    corpus = Corpus.open(corpus_dir)
+    aam = aam_path if isinstance(aam_path, AAM) else load_model(aam_path)
+    missing = [g for g in aam.groups_ if g not in corpus.groups]
+    if missing or max(aam.point_index_) >= corpus.index["n_points"]:
+        raise UsageError(f"the AAM's points do not match the corpus's ({', '.join(missing) or 'point count'})")
+    start = time.perf_counter()
+    sentences = corpus.clips("speech", "train")
+    bar = None
+    if show_progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=len(sentences) + N_STATES * (realign + 1), unit="step", desc="training")
+    tick = bar.update if bar else None
+    data = prepare(corpus, aam, tick)
+    stream, duration, _ = train_streams(data, realign=realign, mdl_factor=mdl_factor, progress=tick)
+    if bar:
+        bar.close()
+    info = {
+        "corpus": str(corpus_dir),
+        "aam_kind": aam.kind,
+        "sentences": len(sentences),
+        "phones": len(data.phones),
+        "leaves": stream.n_leaves(),
+        "duration_leaves": duration.n_leaves(),
+        "realign": realign,
+        "mdl_factor": mdl_factor,
+        "seconds": time.perf_counter() - start,
+        "lambdas": stream.weights_.round(4).tolist(),
+    }
+    voice = Voice(aam, stream, duration, data.inventory, corpus.fps, info)
+    save_voice(voice, output)
+    return voice
