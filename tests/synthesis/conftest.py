@@ -9,3 +9,17 @@ def small_corpus(tmp_path_factory):
     out = tmp_path_factory.mktemp("corpora") / "small"
     corpus = record_corpus(out, sentences_per_emotion=3, seed=7, size=160, fps=25, test_fraction=0.34)
     return out, corpus
+
+
+@pytest.fixture(scope="session")
+def small_voice(small_corpus, tmp_path_factory):
+    """A voice trained on the small corpus with a regions AAM."""
+    from synthesis.aam import AAM, TrainingSet, save_model
+    from synthesis.corpus import Corpus
+    from synthesis.voice import train_voice
+
+    root = tmp_path_factory.mktemp("voices")
+    aam = AAM("regions").fit(TrainingSet.from_corpus(Corpus.open(small_corpus[0]), 30))
+    save_model(aam, root / "regions.npz")
+    train_voice(small_corpus[0], root / "regions.npz", root / "voice")
+    return root / "voice"

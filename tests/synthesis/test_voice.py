@@ -1,0 +1,169 @@
+"""Voices: training, files, the Synthesizer, and ``say`` as a user runs it."""
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from synthesis.errors import ModelFileError, UsageError
+from synthesis.media import probe, read_wav
+from synthesis.voice import Synthesizer, load_voice, train_voice
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def run(*args, env=None):
+    return subprocess.run(
+        [sys.executable, "-m", "synthesis", *map(str, args)],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=900,
+        env={**os.environ, "PYTHONPATH": str(ROOT), **(env or {})},
+    )
+
+
+def assert_usage_error(result, fragment):
+    assert result.returncode == 2, result.stderr
+    assert len(result.stderr.strip().splitlines()) == 1 and "Traceback" not in result.stderr
+    assert fragment in result.stderr
+
+
+def test_voice_files_load_and_describe_the_training(small_voice):
+    voice = load_voice(small_voice)
+    assert voice.aam.kind == "regions"
+    assert voice.info["sentences"] == 12 and voice.info["leaves"] > 7 * 5
+    assert voice.stream.weights_.shape == (6, 7)
+    assert {"voice.json", "aam.npz", "cat.npz"} <= {p.name for p in small_voice.iterdir()}
+
+
+def test_damaged_voices_are_refused(small_voice, tmp_path):
+    broken = tmp_path / "broken"
+    broken.mkdir()
+    for name in ("voice.json", "aam.npz"):
+        (broken / name).write_bytes((small_voice / name).read_bytes())
+    (broken / "cat.npz").write_bytes(b"not a zip")
+    with pytest.raises(ModelFileError, match=r"cat\.npz"):
+        load_voice(broken)
+    meta = json.loads((small_voice / "voice.json").read_text())
+    meta["version"] = 42
+    (broken / "voice.json").write_text(json.dumps(meta))
+    with pytest.raises(ModelFileError, match="version 42"):
+        load_voice(broken)
+    with pytest.raises(UsageError, match=r"no voice\.json"):
+        load_voice(tmp_path)
+
+
+def test_training_refuses_an_existing_output(small_corpus, small_voice):
+    with pytest.raises(UsageError, match="not empty"):
+        train_voice(small_corpus[0], small_voice / "aam.npz", small_voice)
+
+
+def test_synthesis_lines_up_video_and_audio(small_voice):
+    result = Synthesizer(small_voice).synthesize("Please put the empty bottles back.", {"happy": 1.0})
+    assert result.params.shape == (result.n_frames, 17)
+    assert abs(len(result.audio) / result.sample_rate - result.n_frames / result.fps) < 1 / result.fps
+    frames = list(result.frames())
+    assert len(frames) == result.n_frames and frames[0].shape == (160, 160, 3)
+    # the mouth moves: the lip opening varies over the sentence
+    inner = result.aam.groups_["lips_inner"]
+    shapes = result.landmarks()
+    opening = (shapes[:, inner[11:6:-1], 1] - shapes[:, inner[1:6], 1]).mean(1)
+    assert opening.std() > 0.3
+
+
+def test_expression_changes_the_trajectory_and_interpolates(small_voice):
+    synthesizer = Synthesizer(small_voice)
+    text = "The boat was moored by the old stone bridge."
+    happy = synthesizer.synthesize(text, {"happy": 1.0}).params
+    sad = synthesizer.synthesize(text, {"sad": 1.0}).params
+    mix = synthesizer.synthesize(text, {"happy": 0.5, "sad": 0.5}).params
+    n = min(len(happy), len(sad), len(mix))
+    assert np.abs(happy[:n] - sad[:n]).mean() > 0.1 * np.abs(happy).mean()
+    # the mix is nearer the midpoint than either end (prosody differs, so timing differs slightly)
+    mid = 0.5 * (happy[:n] + sad[:n])
+    assert np.abs(mix[:n] - mid).mean() < np.abs(mix[:n] - happy[:n]).mean()
+    assert np.abs(mix[:n] - mid).mean() < np.abs(mix[:n] - sad[:n]).mean()
+
+
+def test_video_only_takes_durations_from_the_duration_model(small_voice):
+    result = Synthesizer(small_voice).synthesize("Five brave violinists.", {"angry": 1.0}, durations="model")
+    assert result.n_frames > 10
+    assert not result.audio.any()
+
+
+@pytest.mark.parametrize(
+    ("modality", "suffix", "video", "audio"),
+    [("av", ".mp4", "h264", "aac"), ("video", ".mp4", "h264", None), ("audio", ".m4a", None, "aac")],
+)
+def test_say_writes_each_modality(small_voice, tmp_path, modality, suffix, video, audio):
+    out = tmp_path / f"clip{suffix}"
+    result = run(
+        "say",
+        "Hello there.",
+        "--emotion",
+        "happy=1",
+        "--voice",
+        small_voice,
+        "--modality",
+        modality,
+        "--size",
+        128,
+        "-o",
+        out,
+    )
+    assert result.returncode == 0, result.stderr
+    if video:
+        info = probe(out)
+        assert info["video_codec"] == video and info["pix_fmt"] == "yuv420p" and info["size"] == (128, 128)
+        assert info["audio_codec"] == audio
+    else:
+        assert out.stat().st_size > 1000
+    assert [p.name for p in tmp_path.iterdir()] == [out.name]
+
+
+def test_say_writes_wav(small_voice, tmp_path):
+    out = tmp_path / "speech.wav"
+    assert run("say", "Hello there.", "--voice", small_voice, "--modality", "audio", "-o", out).returncode == 0
+    audio, rate = read_wav(out)
+    assert rate == 22050 and len(audio) > 0.3 * rate
+
+
+@pytest.mark.parametrize(
+    ("args", "fragment"),
+    [
+        (["--emotion", "joyful=1"], "unknown emotion 'joyful'"),
+        (["--emotion", "happy=-1"], ">= 0"),
+        (["--emotion", "happy=0"], "all zero"),
+        (["--emotion", "happy=lots"], "'lots' is not a number"),
+        (["--modality", "audio"], "writes .wav or .m4a"),
+        (["--size", "63"], "--size 63"),
+    ],
+)
+def test_say_bad_arguments(small_voice, tmp_path, args, fragment):
+    result = run("say", "Hello.", "--voice", small_voice, *args, "-o", tmp_path / "x.mp4")
+    assert_usage_error(result, fragment)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_say_refuses_unsayable_text_and_missing_directories(small_voice, tmp_path):
+    assert_usage_error(run("say", "   ", "--voice", small_voice, "-o", tmp_path / "x.mp4"), "empty")
+    assert_usage_error(run("say", "?!", "--voice", small_voice, "-o", tmp_path / "x.mp4"), "pronounced")
+    assert_usage_error(run("say", "Hi.", "--voice", small_voice, "-o", tmp_path / "no" / "x.mp4"), "does not exist")
+
+
+@pytest.mark.slow
+def test_say_builds_the_default_voice_on_first_use(tmp_path):
+    """``say`` on a fresh checkout: records the default actor, builds the AAM, trains, speaks."""
+    var = tmp_path / "var"
+    out = tmp_path / "hello.mp4"
+    result = run("say", "Hello there.", "--emotion", "happy=1", "-o", out, env={"VTTS_VAR_DIR": str(var)})
+    assert result.returncode == 0, result.stderr[-2000:]
+    assert probe(out)["audio_codec"] == "aac"
+    assert (var / "voices" / "default" / "voice.json").is_file()
+    again = run("say", "Goodbye.", "-o", tmp_path / "bye.mp4", env={"VTTS_VAR_DIR": str(var)})
+    assert again.returncode == 0 and "training" not in again.stderr
