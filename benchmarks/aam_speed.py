@@ -14,7 +14,6 @@ import argparse
 import datetime
 import json
 import os
-import shutil
 import subprocess
 import sys
 import tempfile
@@ -25,7 +24,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 PEER_VENV = ROOT / "var" / "peers" / "menpofit"
-SINGLE_THREAD = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+from machine import SINGLE_THREAD, rerun_on_one_core  # noqa: E402
 
 
 def ensure_peer() -> Path:
@@ -51,10 +50,7 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=500)
     parser.add_argument("--kinds", default="base,decomp,regions,full")
     args = parser.parse_args()
-    if os.environ.get("AAM_SPEED_PINNED") != "1":  # re-run ourselves on one core, one thread
-        pin = ["taskset", "-c", "0"] if shutil.which("taskset") else []
-        env = {**os.environ, **SINGLE_THREAD, "AAM_SPEED_PINNED": "1"}
-        sys.exit(subprocess.run([*pin, sys.executable, *sys.argv], env=env).returncode)
+    rerun_on_one_core()
 
     import cv2
     import numpy as np

@@ -24,3 +24,29 @@ def describe() -> str:
     except (OSError, ValueError, IndexError):
         pass
     return f"{cpu}, {os.cpu_count()} cores{memory}, Python {platform.python_version()}, {platform.system()}"
+
+
+SINGLE_THREAD = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+PINNED_FLAG = "VTTS_BENCHMARK_PINNED"
+
+
+def one_core_prefix() -> list[str]:
+    """``taskset -c 0`` where taskset exists: children inherit the affinity."""
+    import shutil
+
+    return ["taskset", "-c", "0"] if shutil.which("taskset") else []
+
+
+def rerun_on_one_core() -> None:
+    """Re-execute this script on one core with one BLAS thread, unless it already runs so.
+
+    BLAS reads its thread count when NumPy loads, so the limit must be in place before the
+    benchmark's imports: hence a fresh process rather than a setting.
+    """
+    import subprocess
+    import sys
+
+    if os.environ.get(PINNED_FLAG) == "1":
+        return
+    env = {**os.environ, **SINGLE_THREAD, PINNED_FLAG: "1"}
+    sys.exit(subprocess.run([*one_core_prefix(), sys.executable, *sys.argv], env=env).returncode)

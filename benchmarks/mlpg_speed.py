@@ -12,7 +12,6 @@ import argparse
 import datetime
 import json
 import os
-import shutil
 import subprocess
 import sys
 import tempfile
@@ -23,7 +22,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 PEER = ROOT / "var" / "peers" / "nnmnkwii"
-SINGLE_THREAD = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+from machine import SINGLE_THREAD, rerun_on_one_core  # noqa: E402
 
 
 def main() -> None:
@@ -32,13 +31,7 @@ def main() -> None:
     parser.add_argument("--dims", type=int, default=17)
     parser.add_argument("--repeats", type=int, default=300)
     args = parser.parse_args()
-    if os.environ.get("MLPG_PINNED") != "1":
-        pin = ["taskset", "-c", "0"] if shutil.which("taskset") else []
-        sys.exit(
-            subprocess.run(
-                [*pin, sys.executable, *sys.argv], env={**os.environ, **SINGLE_THREAD, "MLPG_PINNED": "1"}
-            ).returncode
-        )
+    rerun_on_one_core()
     import numpy as np
     from machine import describe
 

@@ -12,7 +12,6 @@ from __future__ import annotations
 import argparse
 import datetime
 import json
-import shutil
 import subprocess
 import sys
 import tempfile
@@ -20,7 +19,7 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from machine import describe
+from machine import describe, one_core_prefix
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -32,7 +31,7 @@ def main() -> None:
     parser.add_argument("--fps", type=float, default=25)
     parser.add_argument("--repeats", type=int, default=2)
     args = parser.parse_args()
-    pin = ["taskset", "-c", "0"] if shutil.which("taskset") else []
+    pin = one_core_prefix()
     times = []
     with tempfile.TemporaryDirectory() as scratch:
         for repeat in range(args.repeats):

@@ -8,8 +8,6 @@ A voice is a directory: ``voice.json`` (format, version, inventory, training fac
 from __future__ import annotations
 
 import json
-import shutil
-import tempfile
 import zipfile
 from collections.abc import Iterator
 from dataclasses import dataclass, field
@@ -20,6 +18,7 @@ import numpy as np
 from synthesis import EMOTIONS, __version__
 from synthesis.aam import AAM, load_model, save_model
 from synthesis.errors import ModelFileError, UsageError
+from synthesis.files import check_new_directory, staged_directory
 from synthesis.hmm.cat import CATStream
 from synthesis.hmm.features import MODEL_RATE, to_video_rate
 from synthesis.hmm.tree import Tree
@@ -68,13 +67,7 @@ def _stream_from(arrays: dict, meta: dict, prefix: str) -> CATStream:
 
 def save_voice(voice: Voice, directory: Path) -> None:
     """Write a voice directory atomically (a temporary directory beside it, then a rename)."""
-    directory = Path(directory)
-    if directory.exists() and (not directory.is_dir() or any(directory.iterdir())):
-        raise UsageError(f"output {str(directory)!r} exists and is not empty: choose a new directory")
-    if not directory.parent.is_dir():
-        raise UsageError(f"directory {str(directory.parent)!r} does not exist: create it first")
-    temporary = Path(tempfile.mkdtemp(prefix=f".{directory.name}.", suffix=".partial", dir=directory.parent))
-    try:
+    with staged_directory(Path(directory)) as temporary:
         save_model(voice.aam, temporary / "aam.npz")
         stream_arrays, stream_meta = _stream_arrays(voice.stream, "aam")
         duration_arrays, duration_meta = _stream_arrays(voice.duration, "dur")
@@ -92,12 +85,6 @@ def save_voice(voice: Voice, directory: Path) -> None:
             "info": voice.info,
         }
         (temporary / "voice.json").write_text(json.dumps(meta, indent=1) + "\n")
-        if directory.exists():
-            directory.rmdir()
-        temporary.rename(directory)
-    except BaseException:
-        shutil.rmtree(temporary, ignore_errors=True)
-        raise
 
 
 def load_voice(directory: Path) -> Voice:
@@ -235,10 +222,7 @@ def train_voice(
     from synthesis.hmm.training import N_STATES, prepare, train_streams
 
     output = Path(output)
-    if output.exists() and (not output.is_dir() or any(output.iterdir())):
-        raise UsageError(f"output {str(output)!r} exists and is not empty: choose a new directory")
-    if not output.parent.is_dir():
-        raise UsageError(f"directory {str(output.parent)!r} does not exist: create it first")
+    check_new_directory(output)
     if realign < 0:
         raise UsageError(f"--realign {realign} must be >= 0")
     if mdl_factor <= 0:

@@ -21,6 +21,7 @@ from synthesis.aam.model import AAM, OPENINGS, joint_encoder
 from synthesis.aam.reference import ReferenceFrame
 from synthesis.aam.teeth import StaticTeeth
 from synthesis.errors import ModelFileError, UsageError
+from synthesis.files import check_parent
 from synthesis.geometry import triangles_inside
 
 FORMAT = "vtts-aam"
@@ -79,8 +80,7 @@ def save_model(model: AAM, path: Path) -> None:
         meta["teeth_anchor_vertices"] = [int(v) for v in teeth.anchor_vertices]
         meta["teeth_lips_inner"] = [int(v) for v in teeth.lips_inner]
     arrays[META_KEY] = np.array(json.dumps(meta))
-    if not path.parent.is_dir():
-        raise UsageError(f"directory {str(path.parent)!r} does not exist: create it first")
+    check_parent(path)
     fd, temporary = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".partial", dir=path.parent)
     try:
         with os.fdopen(fd, "wb") as handle:

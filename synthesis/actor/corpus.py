@@ -7,8 +7,6 @@ interrupted recording leaves nothing behind under the requested name.
 from __future__ import annotations
 
 import json
-import shutil
-import tempfile
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -20,6 +18,7 @@ from synthesis.actor.render import ActorRenderer, FrameControls
 from synthesis.actor.sentences import load_sentences
 from synthesis.actor.sessions import ClipScript, blink_script, rotation_script, speech_script
 from synthesis.errors import UsageError
+from synthesis.files import check_new_directory, staged_directory
 from synthesis.media import VideoWriter, write_wav
 
 FORMAT = "vtts-corpus"
@@ -142,16 +141,6 @@ def record_clip(
     return entry
 
 
-def check_output_dir(out: Path) -> None:
-    """Refuse an output that exists and is not an empty directory, or whose parent is missing."""
-    if out.exists() and (not out.is_dir() or any(out.iterdir())):
-        raise UsageError(f"output {str(out)!r} exists and is not empty: choose a new directory or remove it")
-    if not out.parent.exists():
-        raise UsageError(f"parent directory {str(out.parent)!r} does not exist: create it first")
-    if not out.parent.is_dir():
-        raise UsageError(f"parent {str(out.parent)!r} is not a directory: choose a path inside a directory")
-
-
 def record_corpus(
     out: Path,
     *,
@@ -188,7 +177,7 @@ def record_corpus(
     if not 1 <= fps <= 120:
         raise UsageError(f"--fps {fps} must be between 1 and 120")
     out = Path(out)
-    check_output_dir(out)
+    check_new_directory(out)
     plan = CorpusPlan.build(sentences_per_emotion, test_fraction, load_sentences())
     rng = np.random.default_rng(seed)
     renderer = ActorRenderer(size)
@@ -199,8 +188,7 @@ def record_corpus(
     for clip_id, emotion, text, split in plan.sentences:
         weights = np.eye(len(EMOTIONS))[EMOTIONS.index(emotion)]
         scripts.append((clip_id, speech_script(text, weights, fps, size, rng), split))
-    temporary = Path(tempfile.mkdtemp(prefix=f".{out.name}.", suffix=".partial", dir=out.parent))
-    try:
+    with staged_directory(out) as temporary:
         tick = progress(sum(s.n_frames for _, s, _ in scripts), len(scripts)) if progress else None
         (temporary / "clips").mkdir()
         clips = []
@@ -227,10 +215,4 @@ def record_corpus(
             from synthesis.actor.preview import contact_sheet
 
             contact_sheet(renderer, temporary / "preview.png")
-        if out.exists():
-            out.rmdir()
-        temporary.rename(out)
-    except BaseException:
-        shutil.rmtree(temporary, ignore_errors=True)
-        raise
     return corpus

@@ -33,11 +33,11 @@ def run(args: argparse.Namespace) -> int:
     from synthesis.aam import AAM, TrainingSet, save_model
     from synthesis.corpus import Corpus
     from synthesis.errors import UsageError
+    from synthesis.files import check_parent
 
     if args.output.suffix != ".npz":
         raise UsageError(f"--output {str(args.output)!r} must end in .npz")
-    if not args.output.parent.is_dir():
-        raise UsageError(f"directory {str(args.output.parent)!r} does not exist: create it first")
+    check_parent(args.output)
     if args.modes < 1:
         raise UsageError(f"--modes {args.modes} must be >= 1")
     corpus = Corpus.open(args.corpus)

@@ -28,13 +28,12 @@ def add_parser(subparsers, name: str) -> None:
 
 def run(args: argparse.Namespace) -> int:
     import json
-    import shutil
-    import tempfile
 
     from synthesis.aam.figures import mode_sheet, plot_mean_error, plot_sentence_errors
     from synthesis.aam.reconstruction import default_mode_counts, run_reconstruction
     from synthesis.corpus import Corpus
     from synthesis.errors import UsageError
+    from synthesis.files import check_new_directory, staged_directory
 
     kinds = [k.strip() for k in args.kinds.split(",") if k.strip()]
     unknown = [k for k in kinds if k not in KINDS]
@@ -43,28 +42,18 @@ def run(args: argparse.Namespace) -> int:
     if args.max_modes < 5:
         raise UsageError(f"--max-modes {args.max_modes} must be >= 5")
     out = args.output
-    if out.exists() and (not out.is_dir() or any(out.iterdir())):
-        raise UsageError(f"output {str(out)!r} exists and is not empty: choose a new directory")
-    if not out.parent.is_dir():
-        raise UsageError(f"directory {str(out.parent)!r} does not exist: create it first")
+    check_new_directory(out)
     corpus = Corpus.open(args.corpus)
     result, models = run_reconstruction(
         corpus, kinds, default_mode_counts(args.max_modes), args.train_frames, progress=frame_bar("measuring")
     )
-    temporary = Path(tempfile.mkdtemp(prefix=f".{out.name}.", suffix=".partial", dir=out.parent))
-    try:
+    with staged_directory(out) as temporary:
         (temporary / "reconstruction.json").write_text(json.dumps(result.as_json(), indent=1) + "\n")
         plot_mean_error(result, temporary / "fig3a_mean_error.png")
         plot_sentence_errors(result, temporary / "fig3b_sentence_max_error.png")
         for kind in ("base", "decomp"):
             if kind in models:
                 mode_sheet(models[kind], temporary / f"fig1_modes_{kind}.png")
-        if out.exists():
-            out.rmdir()
-        temporary.rename(out)
-    except BaseException:
-        shutil.rmtree(temporary, ignore_errors=True)
-        raise
     for kind in kinds:
         errors = ", ".join(f"{e:.2f}" for e in result.mean_error[kind])
         print(f"{kind:8s} mean error at {result.modes} modes: {errors}")

@@ -61,6 +61,7 @@ def parse_weights(items: list[str]) -> dict[str, float]:
 
 def run(args: argparse.Namespace) -> int:
     from synthesis.errors import UsageError
+    from synthesis.files import check_parent
     from synthesis.output import write_synthesis
 
     weights = parse_weights(args.emotion)
@@ -68,8 +69,7 @@ def run(args: argparse.Namespace) -> int:
     allowed = {"av": (".mp4",), "video": (".mp4",), "audio": (".wav", ".m4a")}[args.modality]
     if suffix not in allowed:
         raise UsageError(f"-o {str(args.output)!r}: --modality {args.modality} writes {' or '.join(allowed)}")
-    if not args.output.parent.is_dir():
-        raise UsageError(f"directory {str(args.output.parent)!r} does not exist: create it first")
+    check_parent(args.output)
     if args.size < 64 or args.size % 2:
         raise UsageError(f"--size {args.size} must be an even number >= 64")
     if not 1 <= args.fps <= 120:

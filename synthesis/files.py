@@ -1,0 +1,49 @@
+"""Output paths that are checked before any work starts, and written atomically.
+
+Every command writes its output to a temporary path beside the target and renames it when it is
+complete, so an interrupted or failed run leaves nothing under the requested name.
+"""
+
+from __future__ import annotations
+
+import shutil
+import tempfile
+from collections.abc import Iterator
+from contextlib import contextmanager
+from pathlib import Path
+
+from synthesis.errors import UsageError
+
+
+def check_parent(path: Path) -> None:
+    """Refuse a path whose directory is missing or is not a directory."""
+    parent = Path(path).parent
+    if not parent.exists():
+        raise UsageError(f"directory {str(parent)!r} does not exist: create it first")
+    if not parent.is_dir():
+        raise UsageError(f"{str(parent)!r} is not a directory: choose a path inside a directory")
+
+
+def check_new_directory(path: Path) -> None:
+    """Refuse an output directory that exists and is not empty, or whose parent is missing."""
+    path = Path(path)
+    if path.exists() and (not path.is_dir() or any(path.iterdir())):
+        raise UsageError(f"output {str(path)!r} exists and is not empty: choose a new directory or remove it")
+    check_parent(path)
+
+
+@contextmanager
+def staged_directory(path: Path) -> Iterator[Path]:
+    """A temporary directory beside ``path``, renamed to ``path`` when the block completes and
+    removed if it raises. ``path`` must pass :func:`check_new_directory`."""
+    path = Path(path)
+    check_new_directory(path)
+    temporary = Path(tempfile.mkdtemp(prefix=f".{path.name}.", suffix=".partial", dir=path.parent))
+    try:
+        yield temporary
+        if path.exists():
+            path.rmdir()
+        temporary.rename(path)
+    except BaseException:
+        shutil.rmtree(temporary, ignore_errors=True)
+        raise
