@@ -67,11 +67,10 @@ def main() -> None:
         blink = r_squared(params[:, [2]], truth["eyelid_closure"])
         blink_clip_r2 = r_squared(blink_params[:, [2]], blink_truth["eyelid_closure"])
         per_emotion = []
-        for e, name in enumerate(corpus.index["emotions"]):
+        for name in corpus.index["emotions"]:
             rows = np.concatenate([np.full(c["frames"], c["emotion"] == name) for c in clips])
             if rows.any() and name != "neutral":
                 per_emotion.append(f"{name} {r_squared(params[rows][:, [2]], truth['eyelid_closure'][rows]):.2f}")
-            del e
         print(
             f"{kind}: pose yaw R2={yaw:.3f} pitch R2={pitch:.3f}; lip-gap change over +-2 sd: "
             f"pose1 {gaps[0]:.3f} px, pose2 {gaps[1]:.3f} px; blink R2={blink:.3f} over all frames, "

@@ -84,7 +84,7 @@ def contexts(phones: list[TimedPhone]) -> list[Context]:
     base = [PAUSE if is_pause(p.name) else normalise_phone(p.name) for p in phones]
     # phrases: maximal runs of non-pause phones; words numbered within them
     phrase_of, phrases, current = [], 0, -1
-    for i, p in enumerate(phones):
+    for p in phones:
         if is_pause(p.name):
             phrase_of.append(-1)
             current = -1
@@ -93,7 +93,6 @@ def contexts(phones: list[TimedPhone]) -> list[Context]:
             phrases += 1
             current = phrases
         phrase_of.append(current)
-        del i
     words_by_phrase: dict[int, list[int]] = {}
     for p, ph in zip(phones, phrase_of, strict=True):
         if ph > 0 and p.word not in words_by_phrase.setdefault(ph, []):
