@@ -169,6 +169,11 @@ def warp_into(
     if warped.ndim == 2:
         warped = warped[..., None]
     region = canvas[y0:y1, x0:x1]
-    region *= 1 - alpha[..., None]
-    region += warped * alpha[..., None]
+    if region.ndim == 3 and region.shape[2] <= 4 and region.dtype == np.float32:
+        # OpenCV's weighted blend: a tenth of the time of the same arithmetic in NumPy temporaries
+        # (it divides by alpha + (1 - alpha) + 1e-5, a relative error of 1e-5).
+        region[...] = cv2.blendLinear(warped.reshape(region.shape), region, alpha, 1 - alpha)
+    else:
+        region *= 1 - alpha[..., None]
+        region += warped * alpha[..., None]
     return canvas
