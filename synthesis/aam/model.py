@@ -8,6 +8,7 @@
 
 from __future__ import annotations
 
+import cv2
 import numpy as np
 
 from synthesis.aam.decomposition import (
@@ -333,8 +334,6 @@ class AAM:
         if size is not None:
             width, height = (size, size) if np.isscalar(size) else size
             if (width, height) != (backdrop.shape[1], backdrop.shape[0]):
-                import cv2
-
                 scale = width / backdrop.shape[1]
                 backdrop = cv2.resize(backdrop, (width, height), interpolation=cv2.INTER_AREA)
         if placement is None:
@@ -354,7 +353,9 @@ class AAM:
             skip = self.openings_.get("lips_inner")
         basis = self._texture_basis()
         # The texture is linear in the parameters, ring of edge pixels included: one product.
-        texture = basis["mean"] + np.tensordot(params.astype(np.float32), basis["modes"], axes=1)
+        texture = np.empty(basis["mean"].shape, np.float32)
+        np.dot(params.astype(np.float32), basis["modes_flat"], out=texture.reshape(-1))
+        texture += basis["mean"]
         if self.extension_ is None:
             dst = image_shape
         else:
@@ -364,8 +365,9 @@ class AAM:
             ext_points = (ext["shape_mean"] + params @ ext["shape_modes"]).reshape(-1, 2)
             dst = np.vstack([image_shape, image_shape, apply(placement, ext_points)])
         warp_into(frame, texture, basis["src"], dst, basis["triangles"], skip=skip)
-        np.add(frame, 0.5, out=frame)
-        return np.clip(frame, 0, 255, out=frame).astype(np.uint8)
+        # Negative values (extrapolated appearance) clip to 0 first; convertScaleAbs then rounds and
+        # saturates at 255 in one pass.
+        return cv2.convertScaleAbs(cv2.max(frame, 0.0))
 
     def _backdrop_float(self) -> np.ndarray:
         if getattr(self, "_backdrop_cache", None) is None:
@@ -399,7 +401,12 @@ class AAM:
             src = np.vstack([face.shape, ext_ref.shape + [0, top]])
             triangles = np.vstack([face.triangles, ext_ref.triangles + len(face.shape)])
         stack = np.stack(images).astype(np.float32)
-        self._basis_cache = {"mean": stack[0], "modes": stack[1:], "src": src, "triangles": triangles}
+        self._basis_cache = {
+            "mean": stack[0],
+            "modes_flat": stack[1:].reshape(len(stack) - 1, -1),
+            "src": src,
+            "triangles": triangles,
+        }
         return self._basis_cache
 
     def landmarks(self, params: np.ndarray, placement: np.ndarray | None = None) -> np.ndarray:

@@ -115,10 +115,9 @@ class StaticTeeth:
         layer = self._layer(shape, placement, (x1 - x0, y1 - y0), (x0, y0))
         mask = np.zeros((y1 - y0, x1 - x0), np.uint8)
         cv2.fillPoly(mask, [np.round((mouth - [x0, y0]) * 16).astype(np.int32)], 255, cv2.LINE_AA, shift=4)
-        alpha = cv2.dilate(mask, np.ones((3, 3), np.uint8)).astype(np.float32)[..., None] / 255
+        alpha = cv2.dilate(mask, np.ones((3, 3), np.uint8)).astype(np.float32) / 255
         region = canvas[y0:y1, x0:x1]
-        region *= 1 - alpha
-        region += layer * alpha
+        region[...] = cv2.blendLinear(layer, region, alpha, 1 - alpha)
 
     def fill_reference(self, model, shape: np.ndarray, appearance: np.ndarray) -> np.ndarray:
         """The appearance with its mouth-opening pixels replaced by what the model shows there.

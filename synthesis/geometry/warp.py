@@ -109,8 +109,9 @@ def _rasterise_labels(points, triangles, size, origin) -> np.ndarray:
     width, height = size
     labels = np.zeros((height, width), np.uint16)
     pts = np.round((np.asarray(points, float) - np.asarray(origin, float)) * 16).astype(np.int32)
-    for t, tri in enumerate(triangles):
-        cv2.fillConvexPoly(labels, pts[tri], t + 1, lineType=cv2.LINE_8, shift=4)
+    polygons = pts[np.asarray(triangles)]  # (T, 3, 2): one gather instead of one per triangle
+    for label, polygon in enumerate(polygons, start=1):
+        cv2.fillConvexPoly(labels, polygon, label, lineType=cv2.LINE_8, shift=4)
     return labels
 
 
