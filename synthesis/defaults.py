@@ -16,9 +16,20 @@ def default_voice_dir() -> Path:
 
 def ensure_default_voice(show_progress: bool = True) -> Path:
     """The default voice's directory, recording the corpus, building the AAM and training as needed."""
+    import shutil
+
+    from synthesis.errors import ModelFileError
+    from synthesis.voice import load_voice
+
     voice_dir = default_voice_dir()
     if (voice_dir / "voice.json").is_file():
-        return voice_dir
+        try:
+            load_voice(voice_dir)
+            return voice_dir
+        except ModelFileError:
+            # A cache written by an older version of this software: rebuild it.
+            shutil.rmtree(voice_dir)
+            (VAR_DIR / "models" / f"default-{DEFAULT_AAM_KIND}.npz").unlink(missing_ok=True)
     from synthesis.aam import AAM, TrainingSet, save_model
     from synthesis.actor.corpus import record_corpus
     from synthesis.corpus import Corpus

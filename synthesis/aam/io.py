@@ -25,7 +25,8 @@ from synthesis.files import check_parent
 from synthesis.geometry import triangles_inside
 
 FORMAT = "vtts-aam"
-VERSION = 1
+# 2: the extension frame is laid out in the face frame's coordinates (whole-pixel shift).
+VERSION = 2
 META_KEY = "__meta__"
 
 
@@ -175,7 +176,9 @@ def _assemble(meta: dict, arrays: dict) -> AAM:
     }
     model.extension_ = model.teeth_ = None
     if meta["extension"]:
-        ext_reference = ReferenceFrame.build(arrays["ext_reference_shape"], arrays["ext_triangles"].astype(np.int32))
+        ext_reference = ReferenceFrame.build(
+            arrays["ext_reference_shape"], arrays["ext_triangles"].astype(np.int32), keep_position=True
+        )
         model.extension_ = {
             "points": arrays["ext_points"],
             "reference": ext_reference,

@@ -235,7 +235,10 @@ class AAM:
         outside = np.array([np.any(t >= n_face) for t in triangles])
         # The extension's own reference frame: only the triangles outside the face, so the face
         # model's appearance is untouched.
-        reference = ReferenceFrame.build(all_mean, triangles[outside])
+        # Laid out in the face frame's own coordinates, moved by whole pixels only, so the face frame
+        # fits into the extension frame's hole pixel for pixel (one texture image for both).
+        shift = np.ceil(np.maximum(0, 2 - all_mean.min(0)))
+        reference = ReferenceFrame.build(all_mean + shift, triangles[outside], keep_position=True)
         coefficients = self.training_params_
         shape_mean, shape_modes = extend_modes(ext_shapes.reshape(len(frames), -1), coefficients)
         all_shapes = np.concatenate([frames.landmarks[:, self.point_index_], frames.landmarks[:, ext]], axis=1)
@@ -386,19 +389,27 @@ class AAM:
             images = [face.to_image(v) for v in vectors]
             src, triangles = face.shape, face.triangles
         else:
+            # The face frame sits in the extension frame's hole, offset by whole pixels: one image,
+            # and bilinear sampling across the face outline reads the true neighbouring texture.
             ext = self.extension_
             ext_ref = ext["reference"]
-            top = face.size[1] + 4
-            width, height = max(face.size[0], ext_ref.size[0]), top + ext_ref.size[1]
+            shift = np.round(ext_ref.shape[0] - face.shape[0]).astype(int)
+            width, height = ext_ref.size
+            ext_pixels = np.zeros((height, width), bool)
+            ext_pixels[ext_ref.pixels[:, 1], ext_ref.pixels[:, 0]] = True
+            fw, fh = face.size
+            face_box = (slice(shift[1], shift[1] + fh), slice(shift[0], shift[0] + fw))
             ext_vectors = [ext["appearance_mean"], *ext["appearance_modes"]]
             images = []
             for face_vector, ext_vector in zip(vectors, ext_vectors, strict=True):
-                atlas = np.zeros((height, width, 3), np.float32)
-                atlas[: face.size[1], : face.size[0]] = face.to_image(face_vector)
-                atlas[top:, : ext_ref.size[0]] = ext_ref.to_image(ext_vector)
+                atlas = ext_ref.to_image(ext_vector)
+                face_image = face.to_image(face_vector)  # its pixels and their ring
+                # the face's ring only where the extension has no pixel of its own
+                ring = (face_image != 0).any(axis=2) & ~ext_pixels[face_box]
+                atlas[face_box][ring] = face_image[ring]
+                atlas[face.pixels[:, 1] + shift[1], face.pixels[:, 0] + shift[0]] = face_vector.reshape(-1, 3)
                 images.append(atlas)
-            # vertices: the face frame's, then the extension frame's own (face outline included)
-            src = np.vstack([face.shape, ext_ref.shape + [0, top]])
+            src = np.vstack([face.shape + shift, ext_ref.shape])
             triangles = np.vstack([face.triangles, ext_ref.triangles + len(face.shape)])
         stack = np.stack(images).astype(np.float32)
         self._basis_cache = {

@@ -37,10 +37,17 @@ class ReferenceFrame:
     barycentric: np.ndarray
 
     @classmethod
-    def build(cls, shape: np.ndarray, triangles: np.ndarray, margin: int = 2) -> ReferenceFrame:
-        """Lay ``shape`` out with its top-left corner ``margin`` pixels from the frame's origin."""
+    def build(
+        cls, shape: np.ndarray, triangles: np.ndarray, margin: int = 2, keep_position: bool = False
+    ) -> ReferenceFrame:
+        """Lay ``shape`` out with its top-left corner ``margin`` pixels from the frame's origin, or,
+        with ``keep_position``, where it already is (its coordinates must then be >= 0)."""
         shape = np.asarray(shape, float)
-        shape = shape - shape.min(0) + margin
+        if keep_position:
+            if shape.min() < 0:
+                raise ValueError("a shape kept in position needs coordinates >= 0")
+        else:
+            shape = shape - shape.min(0) + margin
         width, height = (np.ceil(shape.max(0)) + margin + 1).astype(int)
         index = rasterise(shape, triangles, (int(width), int(height)))
         ys, xs = np.nonzero(index >= 0)
