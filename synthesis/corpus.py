@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from synthesis.errors import ModelFileError, UsageError
+from synthesis.files import check_format
 
 CORPUS_FORMAT = "vtts-corpus"
 CORPUS_VERSIONS = {1}
@@ -32,13 +33,14 @@ class Corpus:
             index = json.loads(path.read_text())
         except (json.JSONDecodeError, UnicodeDecodeError) as error:
             raise ModelFileError(f"{path} is not valid JSON ({error}): the corpus is damaged") from error
-        if index.get("format") != CORPUS_FORMAT:
-            raise ModelFileError(f"{path} is not a {CORPUS_FORMAT} index (format={index.get('format')!r})")
-        if index.get("version") not in CORPUS_VERSIONS:
-            raise ModelFileError(
-                f"{path} has corpus format version {index.get('version')!r}; this software reads "
-                f"version(s) {sorted(CORPUS_VERSIONS)}"
-            )
+        check_format(
+            index,
+            source=path,
+            expected=CORPUS_FORMAT,
+            versions=CORPUS_VERSIONS,
+            what="a corpus index",
+            remedy="record it again with this version",
+        )
         return cls(root, index)
 
     @property

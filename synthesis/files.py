@@ -47,3 +47,19 @@ def staged_directory(path: Path) -> Iterator[Path]:
     except BaseException:
         shutil.rmtree(temporary, ignore_errors=True)
         raise
+
+
+def check_format(meta: dict, *, source: Path | str, expected: str, versions: set[int], what: str, remedy: str) -> None:
+    """Refuse metadata of another format, or of a version this software does not read.
+
+    ``what`` names the kind of file in messages ("an AAM model"), ``remedy`` says what to do.
+    """
+    from synthesis.errors import ModelFileError
+
+    if meta.get("format") != expected:
+        raise ModelFileError(f"{source} is not {what} (format={meta.get('format')!r})")
+    if meta.get("version") not in versions:
+        readable = ", ".join(str(v) for v in sorted(versions))
+        raise ModelFileError(
+            f"{source} has format version {meta.get('version')!r}; this software reads version {readable}: {remedy}"
+        )

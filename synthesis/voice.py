@@ -18,7 +18,7 @@ import numpy as np
 from synthesis import EMOTIONS, __version__
 from synthesis.aam import AAM, load_model, save_model
 from synthesis.errors import ModelFileError, UsageError
-from synthesis.files import check_new_directory, staged_directory
+from synthesis.files import check_format, check_new_directory, staged_directory
 from synthesis.hmm.cat import CATStream
 from synthesis.hmm.features import MODEL_RATE, to_video_rate
 from synthesis.hmm.tree import Tree
@@ -96,13 +96,14 @@ def load_voice(directory: Path) -> Voice:
         meta = json.loads(meta_path.read_text())
     except json.JSONDecodeError as error:
         raise ModelFileError(f"{meta_path} is damaged ({error})") from error
-    if meta.get("format") != VOICE_FORMAT:
-        raise ModelFileError(f"{meta_path} is not a voice (format={meta.get('format')!r})")
-    if meta.get("version") != VOICE_VERSION:
-        raise ModelFileError(
-            f"{meta_path} has voice format version {meta.get('version')!r}; this software reads "
-            f"version {VOICE_VERSION}: retrain the voice"
-        )
+    check_format(
+        meta,
+        source=meta_path,
+        expected=VOICE_FORMAT,
+        versions={VOICE_VERSION},
+        what="a voice",
+        remedy="retrain the voice",
+    )
     if meta.get("emotions") != list(EMOTIONS) or meta.get("model_rate") != MODEL_RATE:
         raise ModelFileError(f"{meta_path} was trained for other emotions or another frame rate")
     aam = load_model(directory / "aam.npz")

@@ -21,7 +21,7 @@ from synthesis.aam.model import AAM, OPENINGS, joint_encoder
 from synthesis.aam.reference import ReferenceFrame
 from synthesis.aam.teeth import StaticTeeth
 from synthesis.errors import ModelFileError, UsageError
-from synthesis.files import check_parent
+from synthesis.files import check_format, check_parent
 from synthesis.geometry import triangles_inside
 
 FORMAT = "vtts-aam"
@@ -116,13 +116,9 @@ def load_model(path: Path) -> AAM:
         meta = json.loads(str(arrays.pop(META_KEY)))
     except json.JSONDecodeError as error:
         raise ModelFileError(f"{path}: its metadata is damaged ({error})") from error
-    if meta.get("format") != FORMAT:
-        raise ModelFileError(f"{path} is not an AAM model (format={meta.get('format')!r})")
-    if meta.get("version") != VERSION:
-        raise ModelFileError(
-            f"{path} has model format version {meta.get('version')!r}; this software reads version "
-            f"{VERSION}: rebuild it with build-aam"
-        )
+    check_format(
+        meta, source=path, expected=FORMAT, versions={VERSION}, what="an AAM model", remedy="rebuild it with build-aam"
+    )
     try:
         return _assemble(meta, arrays)
     except (KeyError, ValueError, IndexError, TypeError) as error:
