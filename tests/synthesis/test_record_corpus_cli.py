@@ -2,34 +2,15 @@
 
 import hashlib
 import os
-import subprocess
-import sys
-from pathlib import Path
 
 import cv2
 import pytest
 
-ROOT = Path(__file__).resolve().parents[2]
+from tests.synthesis.cli_helpers import assert_usage_error, run_cli
 
 
-def run(*args, cwd=ROOT):
-    return subprocess.run(
-        [sys.executable, "-m", "synthesis", "record-corpus", *map(str, args)],
-        cwd=cwd,
-        capture_output=True,
-        text=True,
-        timeout=600,
-        env={**os.environ, "PYTHONPATH": str(ROOT)},
-    )
-
-
-def assert_one_line_usage_error(result, *fragments):
-    assert result.returncode == 2, result.stderr
-    lines = result.stderr.strip().splitlines()
-    assert len(lines) == 1, result.stderr
-    assert "Traceback" not in result.stderr
-    for fragment in fragments:
-        assert fragment in lines[0]
+def run(*args):
+    return run_cli("record-corpus", *args, timeout=600)
 
 
 def test_records_a_corpus_with_preview_and_is_deterministic(tmp_path):
@@ -57,7 +38,7 @@ def test_existing_output_is_refused_with_nothing_written(tmp_path):
     out.mkdir()
     (out / "notes.txt").write_text("mine")
     result = run(out, "--sentences-per-emotion", 1)
-    assert_one_line_usage_error(result, str(out), "not empty")
+    assert_usage_error(result, str(out), "not empty")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["taken"]
     assert [p.name for p in out.iterdir()] == ["notes.txt"]
 
@@ -74,13 +55,13 @@ def test_existing_output_is_refused_with_nothing_written(tmp_path):
 )
 def test_bad_arguments_are_one_line_errors(tmp_path, args, fragment):
     result = run(tmp_path / "out", *args)
-    assert_one_line_usage_error(result, fragment)
+    assert_usage_error(result, fragment)
     assert list(tmp_path.iterdir()) == []
 
 
 def test_missing_parent_directory_is_a_clear_error(tmp_path):
     result = run(tmp_path / "no" / "such" / "dir", "--sentences-per-emotion", 1)
-    assert_one_line_usage_error(result, "does not exist")
+    assert_usage_error(result, "does not exist")
 
 
 @pytest.mark.skipif(os.geteuid() == 0, reason="root can write to read-only directories")
@@ -88,12 +69,12 @@ def test_unwritable_parent_is_a_clear_error(tmp_path):
     locked = tmp_path / "locked"
     locked.mkdir(mode=0o500)
     result = run(locked / "out", "--sentences-per-emotion", 1)
-    assert_one_line_usage_error(result, "Permission denied")
+    assert_usage_error(result, "Permission denied")
 
 
 def test_parent_that_is_a_file_is_a_clear_error(tmp_path):
     blocker = tmp_path / "file.txt"
     blocker.write_text("not a directory")
     result = run(blocker / "out", "--sentences-per-emotion", 1)
-    assert_one_line_usage_error(result, "file.txt")
+    assert_usage_error(result, "file.txt")
     assert blocker.read_text() == "not a directory"

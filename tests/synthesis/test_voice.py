@@ -1,10 +1,6 @@
 """Voices: training, files, the Synthesizer, and ``say`` as a user runs it."""
 
 import json
-import os
-import subprocess
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -12,25 +8,8 @@ import pytest
 from synthesis.errors import ModelFileError, UsageError
 from synthesis.media import probe, read_wav
 from synthesis.voice import Synthesizer, load_voice, train_voice
-
-ROOT = Path(__file__).resolve().parents[2]
-
-
-def run(*args, env=None):
-    return subprocess.run(
-        [sys.executable, "-m", "synthesis", *map(str, args)],
-        cwd=ROOT,
-        capture_output=True,
-        text=True,
-        timeout=900,
-        env={**os.environ, "PYTHONPATH": str(ROOT), **(env or {})},
-    )
-
-
-def assert_usage_error(result, fragment):
-    assert result.returncode == 2, result.stderr
-    assert len(result.stderr.strip().splitlines()) == 1 and "Traceback" not in result.stderr
-    assert fragment in result.stderr
+from tests.synthesis.cli_helpers import assert_usage_error
+from tests.synthesis.cli_helpers import run_cli as run
 
 
 def test_voice_files_load_and_describe_the_training(small_voice):

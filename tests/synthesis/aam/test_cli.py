@@ -1,35 +1,14 @@
 """``build-aam`` and ``reconstruction`` as a user runs them."""
 
 import json
-import os
-import subprocess
-import sys
-from pathlib import Path
 
 import cv2
 import numpy as np
 import pytest
 
 from synthesis.aam import load_model
-
-ROOT = Path(__file__).resolve().parents[3]
-
-
-def run(*args):
-    return subprocess.run(
-        [sys.executable, "-m", "synthesis", *map(str, args)],
-        cwd=ROOT,
-        capture_output=True,
-        text=True,
-        timeout=600,
-        env={**os.environ, "PYTHONPATH": str(ROOT)},
-    )
-
-
-def assert_usage_error(result, fragment):
-    assert result.returncode == 2, result.stderr
-    assert len(result.stderr.strip().splitlines()) == 1 and "Traceback" not in result.stderr
-    assert fragment in result.stderr
+from tests.synthesis.cli_helpers import assert_usage_error
+from tests.synthesis.cli_helpers import run_cli as run
 
 
 @pytest.mark.parametrize("kind", ["base", "full"])
