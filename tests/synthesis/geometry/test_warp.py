@@ -47,3 +47,20 @@ def test_pixels_outside_the_mesh_are_marked():
     assert (index[40:, 40:] == -1).all()
     assert (map_x[40:, 40:] == -1).all()
     assert (index[:30, :30] >= 0).all()
+
+
+def test_triangle_affines_agree_with_a_solve_per_triangle(rng):
+    # Independent computation: solve [x y 1] A^T = s for each random triangle on its own.
+    src, dst = rng.random((30, 2)) * 100, rng.random((30, 2)) * 100
+    triangles = np.array([rng.choice(30, 3, replace=False) for _ in range(50)])
+    affines = triangle_affines(src, dst, triangles)
+    for t, corners in enumerate(triangles):
+        homogeneous = np.hstack([dst[corners], np.ones((3, 1))])
+        assert_allclose(affines[t], np.linalg.solve(homogeneous, src[corners]).T, atol=1e-8)
+
+
+def test_a_degenerate_triangle_maps_to_its_first_vertex():
+    dst = np.array([[0.0, 0], [1, 1], [2, 2]])  # collinear
+    src = np.array([[5.0, 6], [7, 8], [9, 1]])
+    affines = triangle_affines(src, dst, np.array([[0, 1, 2]]))
+    assert_allclose(affines[0], [[0, 0, 5], [0, 0, 6]])
