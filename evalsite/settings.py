@@ -79,6 +79,8 @@ INSTALLED_APPS = [
     "whitenoise.runserver_nostatic",
     "django.contrib.staticfiles",
     "evalsite.core",
+    "evalsite.studies",
+    "evalsite.participation",
 ]
 
 MIDDLEWARE = [

@@ -1,7 +1,9 @@
 from django.contrib import admin
-from django.urls import path
+from django.urls import include, path
 
 from evalsite.core import views as core_views
+from evalsite.participation import views as participation_views
+from evalsite.studies import media
 
 admin.site.site_header = "Expressive VTTS — study administration"
 admin.site.site_title = "Expressive VTTS"
@@ -10,4 +12,7 @@ admin.site.index_title = "Studies, stimuli and results"
 urlpatterns = [
     path("healthz", core_views.healthz, name="healthz"),
     path("admin/", admin.site.urls),
+    path("api/v1/", include("evalsite.participation.urls")),
+    path("s/<slug:slug>/", participation_views.study_page, name="study-page"),
+    path("media/s/<str:public_id>", media.stimulus_media, name="stimulus-media"),
 ]

@@ -143,6 +143,37 @@ def probe(path: Path) -> dict:
     }
 
 
+def probe_media(path: Path) -> dict:
+    """Duration and streams of any media file ffmpeg reads, audio-only files included.
+
+    Returns
+    -------
+    dict with ``duration`` (seconds), ``has_video``, ``has_audio`` and ``size`` ((width, height)
+    or None). Raises ``ValueError`` naming the file when ffmpeg finds no media in it.
+    """
+    import re
+    import subprocess
+
+    import imageio_ffmpeg
+
+    result = subprocess.run(
+        [imageio_ffmpeg.get_ffmpeg_exe(), "-hide_banner", "-i", str(path)], capture_output=True, text=True, timeout=60
+    )
+    log = result.stderr
+    duration = re.search(r"Duration: (\d+):(\d+):(\d+\.\d+)", log)
+    video = re.search(r"Stream #\S+.*Video: .*?, (\d+)x(\d+)", log)
+    has_audio = re.search(r"Stream #\S+.*Audio: ", log) is not None
+    if not duration or (video is None and not has_audio):
+        raise ValueError(f"{path}: not a media file ffmpeg can read")
+    h, m, s = duration.groups()
+    return {
+        "duration": int(h) * 3600 + int(m) * 60 + float(s),
+        "has_video": video is not None,
+        "has_audio": has_audio,
+        "size": (int(video.group(1)), int(video.group(2))) if video else None,
+    }
+
+
 def read_video(path: Path) -> np.ndarray:
     """All frames of a video: ndarray of shape (n_frames, height, width, 3), uint8 RGB."""
     import imageio_ffmpeg

@@ -1,0 +1,1 @@
+"""Participant sessions, balanced assignment, responses, the participant API and pages."""

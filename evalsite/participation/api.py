@@ -1,0 +1,144 @@
+"""The participant JSON API (docs/participant-api.md). Views parse, call a service, answer.
+
+Sessions are identified by their unguessable token in the URL, not by cookies, so the API is
+exempt from CSRF (there is no ambient credential for another site to ride on).
+"""
+
+from __future__ import annotations
+
+import functools
+import json
+
+from django.http import JsonResponse
+from django.views.decorators.cache import never_cache
+from django.views.decorators.csrf import csrf_exempt
+
+from evalsite.core.errors import ApiError, BadRequest, NotFound, PayloadTooLarge
+from evalsite.participation import selectors, services
+from evalsite.participation.openapi import openapi_document
+from evalsite.studies.models import Study
+
+MAX_BODY_BYTES = 16 * 1024
+
+
+class MethodNotAllowed(ApiError):
+    status = 405
+    code = "method_not_allowed"
+
+
+def api_view(*methods: str):
+    """JSON in, JSON out; refuse other methods, oversize and malformed bodies with an ApiError."""
+
+    def decorate(view):
+        @functools.wraps(view)
+        @csrf_exempt
+        @never_cache
+        def wrapper(request, *args, **kwargs):
+            if request.method not in methods:
+                raise MethodNotAllowed(f"{request.method} is not allowed here; use {' or '.join(methods)}")
+            body = None
+            if request.method == "POST":
+                length = int(request.META.get("CONTENT_LENGTH") or 0)
+                if length > MAX_BODY_BYTES:
+                    raise PayloadTooLarge(f"the body has {length} bytes; the limit is {MAX_BODY_BYTES}")
+                raw = request.read(MAX_BODY_BYTES + 1)
+                if len(raw) > MAX_BODY_BYTES:
+                    raise PayloadTooLarge(f"the body is over the limit of {MAX_BODY_BYTES} bytes")
+                try:
+                    body = json.loads(raw or b"{}")
+                except (ValueError, UnicodeDecodeError) as error:
+                    raise BadRequest(f"the body is not JSON: {error}", code="malformed_json") from None
+                if not isinstance(body, dict):
+                    raise BadRequest("the body must be a JSON object", code="malformed_json")
+            return view(request, body, *args, **kwargs)
+
+        return wrapper
+
+    return decorate
+
+
+def _session(token: str):
+    session = selectors.session_by_token(token)
+    if session is None:
+        raise NotFound("no such session", code="unknown_session")
+    return session
+
+
+def _study(slug: str) -> Study:
+    study = Study.objects.filter(slug=slug).first()
+    if study is None:
+        raise NotFound(f"no study {slug!r}", code="unknown_study")
+    return study
+
+
+@api_view("POST")
+def sessions_create(request, body, slug):
+    start = services.session_start(
+        study=_study(slug),
+        participant_id=body.get("participant_id"),
+        consent=body.get("consent"),
+        platform=body.get("platform"),
+        user_agent=request.META.get("HTTP_USER_AGENT", ""),
+    )
+    session = start.session
+    payload = {"session": session.token, "items_total": selectors.progress(session)["total"], "resumed": start.resumed}
+    if not session.is_active:
+        completion = services.completion_for(session)
+        payload.update(completion_code=completion.code, redirect_url=completion.redirect_url)
+    return JsonResponse(payload, status=200 if start.resumed else 201)
+
+
+@api_view("GET")
+def session_next(request, body, token):
+    session = _session(token)
+    if not session.is_active:
+        return JsonResponse({"item": None, "complete": True, "progress": selectors.progress(session)})
+    current = services.current_assignment(session)
+    if current is None:
+        return JsonResponse({"item": None, "complete": True, "progress": selectors.progress(session)})
+    return JsonResponse(
+        {
+            "item": selectors.item_payload(current),
+            "progress": selectors.progress(session),
+            "preload": selectors.upcoming_stimuli(session, current),
+        }
+    )
+
+
+@api_view("POST")
+def session_responses(request, body, token):
+    session = _session(token)
+    response = services.response_record(
+        session=session,
+        item=body.get("item"),
+        answer=body.get("answer"),
+        response_ms=body.get("response_ms"),
+        played=body.get("played", {}),
+    )
+    return JsonResponse(
+        {"item": response.assignment.item_id, "answer": response.answer, "progress": selectors.progress(session)},
+        status=201,
+    )
+
+
+@api_view("POST")
+def session_complete(request, body, token):
+    completion = services.session_complete(session=_session(token))
+    return JsonResponse({"completion_code": completion.code, "redirect_url": completion.redirect_url})
+
+
+@api_view("POST")
+def session_events(request, body, token):
+    services.playback_event_record(
+        session=_session(token),
+        item=body.get("item"),
+        slot=body.get("slot", ""),
+        event=body.get("event"),
+        detail=body.get("detail", ""),
+    )
+    return JsonResponse({"recorded": True}, status=201)
+
+
+@api_view("GET")
+def openapi(request, body):
+    return JsonResponse(openapi_document())

@@ -1,0 +1,119 @@
+"""Balanced assignment: least-filled first, live reservations held, left/right counterbalanced.
+
+An item's *fill* is its complete ratings (answered, by a participant who has not failed the
+attention checks) plus its live reservations (unanswered assignments of sessions seen within the
+study's reservation time-out). New participants get the items with the lowest fill that still
+have room; ties are broken by the participant's seeded generator. Because a reservation holds a
+place until it expires, and every answer re-checks the quota when its reservation had lapsed,
+no item ends with more complete ratings than its target, and drop-outs free their places.
+"""
+
+from __future__ import annotations
+
+import datetime as dt
+from dataclasses import dataclass
+
+import numpy as np
+from django.db.models import Count, Q
+
+from evalsite.participation.models import Assignment, Session
+from evalsite.studies.models import Item, Study
+
+
+def live_since(study: Study, now: dt.datetime) -> dt.datetime:
+    """Sessions seen after this moment still hold their reservations."""
+    return now - dt.timedelta(seconds=study.reservation_timeout)
+
+
+def counted(prefix: str = "") -> Q:
+    """Assignments that count as complete ratings (a positive condition: in a conditional
+    aggregate over a multi-valued relation a negation would turn into a subquery)."""
+    return Q(
+        **{
+            f"{prefix}answered__isnull": False,
+            f"{prefix}withdrawn": False,
+            f"{prefix}session__status__in": [Session.Status.ACTIVE, Session.Status.COMPLETED],
+        }
+    )
+
+
+def reserving(study: Study, now: dt.datetime, prefix: str = "") -> Q:
+    """Unanswered assignments whose session is active and was seen within the time-out."""
+    return Q(
+        **{
+            f"{prefix}answered__isnull": True,
+            f"{prefix}withdrawn": False,
+            f"{prefix}session__status": Session.Status.ACTIVE,
+            f"{prefix}session__last_seen__gt": live_since(study, now),
+        }
+    )
+
+
+@dataclass(frozen=True)
+class Fill:
+    item_id: int
+    target: int
+    complete: int
+    reserved: int
+    swapped: int  # of complete + reserved, how many show the second stimulus on the left
+
+    @property
+    def fill(self) -> int:
+        return self.complete + self.reserved
+
+    @property
+    def room(self) -> int:
+        return self.target - self.fill
+
+
+def item_fills(study: Study, now: dt.datetime, *, exclude_session: Session | None = None) -> list[Fill]:
+    """The fill of every rated (test) item of ``study``, optionally leaving one session out."""
+    complete, reserved = counted("assignments__"), reserving(study, now, "assignments__")
+    if exclude_session is not None:
+        mine = Q(assignments__session=exclude_session)
+        complete, reserved = complete & ~mine, reserved & ~mine
+    rows = (
+        Item.objects.filter(study=study, role=Item.Role.TEST)
+        .annotate(
+            n_complete=Count("assignments", filter=complete),
+            n_reserved=Count("assignments", filter=reserved),
+            n_swapped=Count("assignments", filter=(complete | reserved) & Q(assignments__swapped=True)),
+        )
+        .order_by("id")
+        .values_list("id", "target_ratings", "n_complete", "n_reserved", "n_swapped")
+    )
+    return [Fill(*row) for row in rows]
+
+
+def choose_items(
+    fills: list[Fill], count: int, rng: np.random.Generator, *, exclude: set[int] = frozenset()
+) -> list[Fill]:
+    """The ``count`` items with room and the lowest fill; random among equals."""
+    candidates = [f for f in fills if f.room > 0 and f.item_id not in exclude]
+    tiebreak = rng.random(len(candidates))
+    order = sorted(range(len(candidates)), key=lambda i: (candidates[i].fill, tiebreak[i]))
+    return [candidates[i] for i in order[:count]]
+
+
+def choose_swapped(fill: Fill, rng: np.random.Generator) -> bool:
+    """The less-shown screen order of a preference item; a coin toss when both are even."""
+    straight = fill.fill - fill.swapped
+    if fill.swapped != straight:
+        return fill.swapped < straight
+    return bool(rng.random() < 0.5)
+
+
+def has_room(assignment: Assignment, now: dt.datetime) -> bool:
+    """Whether a test item still has a place for this session, others' live reservations counted."""
+    study = assignment.session.study
+    others = Assignment.objects.filter(item_id=assignment.item_id).exclude(session=assignment.session)
+    taken = others.filter(counted() | reserving(study, now)).count()
+    return taken < assignment.item.target_ratings
+
+
+def attention_items(study: Study) -> list[Item]:
+    return list(study.items.filter(role__in=[Item.Role.GOLD, Item.Role.TRAP]).order_by("id"))
+
+
+def practice_item(study: Study) -> Item | None:
+    return study.items.filter(role=Item.Role.PRACTICE).order_by("id").first()

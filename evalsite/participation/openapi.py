@@ -1,0 +1,196 @@
+"""The OpenAPI 3.1 document of the participant API, served at /api/v1/openapi.json."""
+
+from __future__ import annotations
+
+from evalsite.studies.kinds import KINDS
+
+ERROR = {
+    "type": "object",
+    "required": ["error", "message"],
+    "properties": {"error": {"type": "string"}, "message": {"type": "string"}},
+}
+PROGRESS = {
+    "type": "object",
+    "required": ["done", "total"],
+    "properties": {"done": {"type": "integer", "minimum": 0}, "total": {"type": "integer", "minimum": 0}},
+}
+STIMULUS = {
+    "type": "object",
+    "required": ["slot", "url", "media", "duration"],
+    "properties": {
+        "slot": {"enum": ["left", "right", "main"]},
+        "url": {"type": "string"},
+        "media": {"enum": ["video", "audio"]},
+        "duration": {"type": "number"},
+    },
+}
+ITEM = {
+    "type": "object",
+    "required": ["id", "task", "stimuli", "choices"],
+    "properties": {
+        "id": {"type": "integer"},
+        "task": {"enum": list(KINDS)},
+        "practice": {"type": "boolean"},
+        "prompt": {"type": "string"},
+        "stimuli": {"type": "array", "items": STIMULUS},
+        "choices": {
+            "type": "array",
+            "items": {
+                "type": "object",
+                "properties": {"value": {"type": "string"}, "label": {"type": "string"}, "key": {"type": "string"}},
+            },
+        },
+        "allow_replay": {"type": "boolean"},
+    },
+}
+TOKEN = {"name": "token", "in": "path", "required": True, "schema": {"type": "string"}}
+
+
+def _json(schema: dict, description: str) -> dict:
+    return {"description": description, "content": {"application/json": {"schema": schema}}}
+
+
+def _errors(*statuses: int) -> dict:
+    text = {
+        400: "malformed body or invalid value",
+        404: "unknown study or session",
+        405: "method not allowed",
+        409: "conflict with the session's state",
+        413: "body too large",
+    }
+    return {str(s): _json({"$ref": "#/components/schemas/Error"}, text[s]) for s in statuses}
+
+
+def _body(schema: dict) -> dict:
+    return {"required": True, "content": {"application/json": {"schema": schema}}}
+
+
+def openapi_document() -> dict:
+    return {
+        "openapi": "3.1.0",
+        "info": {
+            "title": "Expressive VTTS participant API",
+            "version": "1",
+            "description": "What the participant pages use; see docs/participant-api.md.",
+        },
+        "paths": {
+            "/api/v1/studies/{slug}/sessions": {
+                "post": {
+                    "summary": "Start (or resume) a participant's session",
+                    "parameters": [{"name": "slug", "in": "path", "required": True, "schema": {"type": "string"}}],
+                    "requestBody": _body(
+                        {
+                            "type": "object",
+                            "required": ["participant_id", "consent"],
+                            "properties": {
+                                "participant_id": {"type": "string", "minLength": 1, "maxLength": 200},
+                                "platform": {"type": "object", "additionalProperties": {"type": "string"}},
+                                "consent": {"type": "boolean"},
+                            },
+                        }
+                    ),
+                    "responses": {
+                        "201": _json(
+                            {
+                                "type": "object",
+                                "required": ["session", "items_total"],
+                                "properties": {
+                                    "session": {"type": "string"},
+                                    "items_total": {"type": "integer"},
+                                    "resumed": {"type": "boolean"},
+                                    "completion_code": {"type": "string"},
+                                    "redirect_url": {"type": "string"},
+                                },
+                            },
+                            "session started (without consent: finished at once, with the no-consent code)",
+                        ),
+                        "200": {"description": "an unfinished session resumed (same body)"},
+                        **_errors(400, 404, 405, 409, 413),
+                    },
+                }
+            },
+            "/api/v1/sessions/{token}/next": {
+                "get": {
+                    "summary": "The item to show now",
+                    "parameters": [TOKEN],
+                    "responses": {
+                        "200": _json(
+                            {
+                                "type": "object",
+                                "properties": {
+                                    "item": {"oneOf": [ITEM, {"type": "null"}]},
+                                    "complete": {"type": "boolean"},
+                                    "progress": PROGRESS,
+                                    "preload": {"type": "array", "items": {"type": "string"}},
+                                },
+                            },
+                            "the current item, or null when all are answered",
+                        ),
+                        **_errors(404, 405, 409),
+                    },
+                }
+            },
+            "/api/v1/sessions/{token}/responses": {
+                "post": {
+                    "summary": "Answer the current item",
+                    "parameters": [TOKEN],
+                    "requestBody": _body(
+                        {
+                            "type": "object",
+                            "required": ["item", "answer", "response_ms"],
+                            "properties": {
+                                "item": {"type": "integer"},
+                                "answer": {"type": "string"},
+                                "response_ms": {"type": "integer", "minimum": 0},
+                                "played": {"type": "object", "additionalProperties": {"type": "number", "minimum": 0}},
+                            },
+                        }
+                    ),
+                    "responses": {
+                        "201": _json({"type": "object"}, "recorded"),
+                        **_errors(400, 404, 405, 409, 413),
+                    },
+                }
+            },
+            "/api/v1/sessions/{token}/complete": {
+                "post": {
+                    "summary": "Finish; returns the completion code and where to go",
+                    "parameters": [TOKEN],
+                    "responses": {
+                        "200": _json(
+                            {
+                                "type": "object",
+                                "required": ["completion_code", "redirect_url"],
+                                "properties": {
+                                    "completion_code": {"type": "string"},
+                                    "redirect_url": {"type": "string"},
+                                },
+                            },
+                            "the code (the same again on a repeated call)",
+                        ),
+                        **_errors(404, 405, 409, 413),
+                    },
+                }
+            },
+            "/api/v1/sessions/{token}/events": {
+                "post": {
+                    "summary": "Log a playback event (failures with the browser's error)",
+                    "parameters": [TOKEN],
+                    "requestBody": _body(
+                        {
+                            "type": "object",
+                            "required": ["event"],
+                            "properties": {
+                                "item": {"type": ["integer", "null"]},
+                                "slot": {"type": "string", "maxLength": 10},
+                                "event": {"enum": ["error", "stalled", "play", "ended"]},
+                                "detail": {"type": "string"},
+                            },
+                        }
+                    ),
+                    "responses": {"201": _json({"type": "object"}, "logged"), **_errors(400, 404, 405, 413)},
+                }
+            },
+        },
+        "components": {"schemas": {"Error": ERROR}},
+    }

@@ -1,0 +1,59 @@
+"""Reads for participation: what the participant API sends about a session and its items.
+
+Nothing here names a system: stimuli are referred to by their opaque ``public_id`` only.
+"""
+
+from __future__ import annotations
+
+from django.urls import reverse
+
+from evalsite.participation.models import Assignment, Session
+from evalsite.studies.kinds import kind_of
+from evalsite.studies.models import Item
+
+
+def session_by_token(token: str) -> Session | None:
+    return Session.objects.select_related("study").filter(token=token).first()
+
+
+def progress(session: Session) -> dict:
+    """Rated items done and in all (the practice item is not counted)."""
+    rows = session.assignments.filter(withdrawn=False).exclude(item__role=Item.Role.PRACTICE)
+    return {"done": rows.filter(answered__isnull=False).count(), "total": rows.count()}
+
+
+def item_payload(assignment: Assignment) -> dict:
+    """The item as the participant API shows it: slots in screen order, choices, prompt."""
+    kind = kind_of(assignment.session.study)
+    return {
+        "id": assignment.item_id,
+        "task": kind.name,
+        "practice": assignment.item.role == Item.Role.PRACTICE,
+        "prompt": kind.prompt,
+        "stimuli": [
+            {
+                "slot": slot,
+                "url": reverse("stimulus-media", args=[stimulus.public_id]),
+                "media": stimulus.media,
+                "duration": round(stimulus.duration, 3),
+            }
+            for slot, stimulus in kind.slot_stimuli(assignment.item, swapped=assignment.swapped)
+        ],
+        "choices": [choice.as_json() for choice in kind.choices],
+        "allow_replay": assignment.session.study.allow_replay,
+    }
+
+
+def upcoming_stimuli(session: Session, after: Assignment, count: int = 1) -> list[dict]:
+    """``{"url", "media"}`` of the next items' stimuli, for the page to preload."""
+    rows = (
+        session.assignments.select_related("item__first", "item__second")
+        .filter(answered__isnull=True, withdrawn=False, position__gt=after.position)
+        .order_by("position")[:count]
+    )
+    kind = kind_of(session.study)
+    return [
+        {"url": reverse("stimulus-media", args=[stimulus.public_id]), "media": stimulus.media}
+        for row in rows
+        for _, stimulus in kind.slot_stimuli(row.item, swapped=row.swapped)
+    ]

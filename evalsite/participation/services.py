@@ -1,0 +1,326 @@
+"""Writes for participation: start or resume a session, serve the next item, record a response,
+complete, log playback events. Each runs in one transaction and raises an ``ApiError`` before
+writing anything when the request is not acceptable, so nothing is recorded on any error.
+"""
+
+from __future__ import annotations
+
+import datetime as dt
+import secrets
+from dataclasses import dataclass
+
+import numpy as np
+from django.db import transaction
+from django.utils import timezone
+
+from evalsite.core.errors import BadRequest, Conflict, NotFound
+from evalsite.participation import assignment as alloc
+from evalsite.participation.models import Assignment, PlaybackEvent, Response, Session
+from evalsite.studies.kinds import kind_of
+from evalsite.studies.models import Item, Study
+
+# Browsers report playback to about a frame; a clip counts as watched within this much of its end.
+PLAY_TOLERANCE = 0.25
+MAX_PARTICIPANT_ID = 200
+
+
+@dataclass
+class SessionStart:
+    session: Session
+    resumed: bool
+
+
+def _now(now: dt.datetime | None) -> dt.datetime:
+    return now if now is not None else timezone.now()
+
+
+def _lock_study(study: Study) -> Study:
+    """Serialise allocation per study: a row lock on PostgreSQL; SQLite's IMMEDIATE
+    transactions already serialise every writer."""
+    return Study.objects.select_for_update().get(pk=study.pk)
+
+
+def session_start(
+    *,
+    study: Study,
+    participant_id: str,
+    consent: bool,
+    platform: dict | None = None,
+    user_agent: str = "",
+    now: dt.datetime | None = None,
+    seed: int | None = None,
+) -> SessionStart:
+    """Start a participant's session (or resume their unfinished one) and assign its items.
+
+    A participant who declined consent gets a session in status ``no_consent`` and no items.
+    Raises ``Conflict`` for a second participation, a closed or a full study.
+    """
+    now = _now(now)
+    if not isinstance(participant_id, str) or not participant_id.strip():
+        raise BadRequest("participant_id must be a non-empty string", code="invalid_participant")
+    participant_id = participant_id.strip()
+    if len(participant_id) > MAX_PARTICIPANT_ID:
+        raise BadRequest(f"participant_id is longer than {MAX_PARTICIPANT_ID} characters", code="invalid_participant")
+    if not isinstance(consent, bool):
+        raise BadRequest("consent must be true or false", code="invalid_consent")
+    platform = platform or {}
+    if not isinstance(platform, dict) or not all(isinstance(v, str | int) for v in platform.values()):
+        raise BadRequest("platform must be an object of strings", code="invalid_platform")
+    with transaction.atomic():
+        study = _lock_study(study)
+        existing = Session.objects.filter(study=study, participant_id=participant_id).first()
+        if existing is not None:
+            if existing.is_active:
+                existing.last_seen = now
+                existing.save(update_fields=["last_seen"])
+                return SessionStart(existing, resumed=True)
+            raise Conflict(
+                f"participant {participant_id!r} has already taken part in this study", code="already_participated"
+            )
+        if not study.is_open:
+            raise Conflict(f"study {study.slug!r} is closed", code="study_closed")
+        seed = secrets.randbits(63) if seed is None else seed
+        session = Session(
+            study=study,
+            participant_id=participant_id,
+            platform={str(k): str(v) for k, v in platform.items()},
+            seed=seed,
+            user_agent=user_agent[:400],
+            started=now,
+            last_seen=now,
+        )
+        if not consent:
+            session.status = Session.Status.NO_CONSENT
+            session.finished = now
+            session.save()
+            return SessionStart(session, resumed=False)
+        rng = np.random.default_rng(seed)
+        chosen = alloc.choose_items(alloc.item_fills(study, now), study.items_per_participant, rng)
+        if not chosen:
+            raise Conflict(f"study {study.slug!r} has all the ratings it needs", code="study_full")
+        session.save()
+        _assign(session, chosen, rng)
+        return SessionStart(session, resumed=False)
+
+
+def _assign(session: Session, chosen: list[alloc.Fill], rng: np.random.Generator) -> None:
+    """Practice first, then the chosen items and the attention checks in a seeded random order
+    (an attention check is never the very first rated item)."""
+    study = session.study
+    is_preference = kind_of(study).name == "preference"
+    rated = [(fill.item_id, alloc.choose_swapped(fill, rng) if is_preference else False) for fill in chosen]
+    rated = [rated[i] for i in rng.permutation(len(rated))]
+    for check in alloc.attention_items(study):
+        position = int(rng.integers(1, len(rated) + 1))
+        rated.insert(position, (check.id, bool(rng.random() < 0.5) if is_preference else False))
+    practice = alloc.practice_item(study)
+    if practice is not None:
+        rated.insert(0, (practice.id, False))
+    Assignment.objects.bulk_create(
+        Assignment(session=session, item_id=item_id, position=i, swapped=swapped)
+        for i, (item_id, swapped) in enumerate(rated)
+    )
+
+
+def _require_active(session: Session) -> None:
+    if not session.is_active:
+        raise Conflict(f"this session is {session.get_status_display()}", code="session_finished")
+
+
+def _lapsed(session: Session, now: dt.datetime) -> bool:
+    return session.last_seen <= alloc.live_since(session.study, now)
+
+
+def current_assignment(session: Session, now: dt.datetime | None = None) -> Assignment | None:
+    """The assignment to show now (serving it if new), replacing one whose place has gone.
+
+    When a participant returns after their reservations lapsed, an item that filled up meanwhile
+    is withdrawn from them and, where possible, replaced by another item with room.
+    """
+    now = _now(now)
+    _require_active(session)
+    with transaction.atomic():
+        study = _lock_study(session.study)
+        lapsed = _lapsed(session, now)
+        while True:
+            pending = (
+                session.assignments.select_related("item", "item__first", "item__second", "session__study")
+                .filter(answered__isnull=True, withdrawn=False)
+                .order_by("position")
+                .first()
+            )
+            if pending is None or not lapsed or pending.item.role != Item.Role.TEST or alloc.has_room(pending, now):
+                break
+            pending.withdrawn = True
+            pending.save(update_fields=["withdrawn"])
+            _replace(session, study, now)
+        if pending is not None and pending.served is None:
+            pending.served = now
+            pending.save(update_fields=["served"])
+        session.last_seen = now
+        session.save(update_fields=["last_seen"])
+        return pending
+
+
+def _replace(session: Session, study: Study, now: dt.datetime) -> None:
+    """Append one item with room that the session has not had, if there is one."""
+    rng = np.random.default_rng([session.seed, session.assignments.count()])
+    mine = set(session.assignments.values_list("item_id", flat=True))
+    chosen = alloc.choose_items(alloc.item_fills(study, now, exclude_session=session), 1, rng, exclude=mine)
+    if chosen:
+        last = session.assignments.order_by("-position").values_list("position", flat=True).first()
+        swapped = alloc.choose_swapped(chosen[0], rng) if kind_of(study).name == "preference" else False
+        Assignment.objects.create(session=session, item_id=chosen[0].item_id, position=last + 1, swapped=swapped)
+
+
+def _validated_body(item, answer, response_ms, played) -> tuple[int, str, int, dict[str, float]]:
+    if isinstance(item, bool) or not isinstance(item, int):
+        raise BadRequest("item must be an item id (an integer)", code="invalid_item")
+    if isinstance(response_ms, bool) or not isinstance(response_ms, int) or not 0 <= response_ms <= 86_400_000:
+        raise BadRequest("response_ms must be an integer number of milliseconds", code="invalid_response_ms")
+    if not isinstance(played, dict) or not all(
+        isinstance(k, str) and isinstance(v, int | float) and not isinstance(v, bool) and v >= 0
+        for k, v in played.items()
+    ):
+        raise BadRequest("played must map each slot to the seconds played", code="invalid_played")
+    return item, answer, response_ms, {k: float(v) for k, v in played.items()}
+
+
+def response_record(*, session: Session, item, answer, response_ms, played, now: dt.datetime | None = None) -> Response:
+    """Record the answer to the item being shown; refuse anything else before writing.
+
+    Raises ``BadRequest`` (malformed, not assigned, not a choice, answered sooner than the clips
+    allow), ``Conflict`` (answered already, not the current item, place lost).
+    """
+    now = _now(now)
+    item_id, answer, response_ms, played = _validated_body(item, answer, response_ms, played)
+    _require_active(session)
+    kind = kind_of(session.study)
+    with transaction.atomic():
+        _lock_study(session.study)
+        found = (
+            session.assignments.select_related("item", "item__first", "item__second", "session__study")
+            .filter(item_id=item_id)
+            .first()
+        )
+        if found is None or found.withdrawn:
+            raise BadRequest(f"item {item_id} is not assigned to this session", code="item_not_assigned")
+        if found.answered is not None:
+            raise Conflict(f"item {item_id} has been answered already", code="already_answered")
+        current = session.assignments.filter(answered__isnull=True, withdrawn=False).order_by("position").first()
+        if found.served is None or current is None or current.pk != found.pk:
+            raise Conflict(f"item {item_id} is not the item being shown", code="out_of_order")
+        canonical = kind.canonical(kind.validate(answer), swapped=found.swapped)
+        _check_watched(kind, found, played, now)
+        place_lost = _lapsed(session, now) and found.item.role == Item.Role.TEST and not alloc.has_room(found, now)
+        if not place_lost:
+            response = Response.objects.create(
+                assignment=found,
+                answer=answer,
+                canonical=canonical,
+                correct=(canonical in found.item.expected) if found.item.is_attention_check else None,
+                response_ms=response_ms,
+                played=played,
+                created=now,
+            )
+            found.answered = now
+            found.save(update_fields=["answered"])
+        else:
+            # Someone else took this place while the session was away: the item is withdrawn
+            # (and replaced if another has room), the answer is not recorded.
+            found.withdrawn = True
+            found.save(update_fields=["withdrawn"])
+            _replace(session, session.study, now)
+        session.last_seen = now
+        session.save(update_fields=["last_seen"])
+    if place_lost:
+        raise Conflict(
+            f"item {item_id} went to another participant while this session was away; go on with the next",
+            code="reservation_expired",
+        )
+    return response
+
+
+def _check_watched(kind, found: Assignment, played: dict[str, float], now: dt.datetime) -> None:
+    """Must-watch: every clip played to its end, and no sooner than the clips' length since shown."""
+    slots = kind.slot_stimuli(found.item, swapped=found.swapped)
+    for slot, stimulus in slots:
+        if played.get(slot, 0.0) < stimulus.duration - PLAY_TOLERANCE:
+            raise BadRequest(
+                f"the {slot} clip was played for {played.get(slot, 0.0):.1f} s of {stimulus.duration:.1f} s: "
+                "watch it to the end before answering",
+                code="not_watched",
+            )
+    longest = max(stimulus.duration for _, stimulus in slots)
+    elapsed = (now - found.served).total_seconds()
+    if elapsed < longest - PLAY_TOLERANCE:
+        raise BadRequest(
+            f"answered {elapsed:.1f} s after the item was shown, but its clip lasts {longest:.1f} s",
+            code="answered_too_soon",
+        )
+
+
+@dataclass
+class Completion:
+    code: str
+    redirect_url: str
+    status: str
+
+
+def completion_for(session: Session) -> Completion:
+    study = session.study
+    code = {
+        Session.Status.COMPLETED: study.code_completed,
+        Session.Status.FAILED_ATTENTION: study.code_failed_attention,
+        Session.Status.NO_CONSENT: study.code_no_consent,
+    }[session.status]
+    template = study.completion_url or (
+        "https://app.prolific.com/submissions/complete?cc={code}" if study.platform == Study.Platform.PROLIFIC else ""
+    )
+    return Completion(
+        code=code, redirect_url=template.replace("{code}", code) if template else "", status=session.status
+    )
+
+
+def session_complete(*, session: Session, now: dt.datetime | None = None) -> Completion:
+    """Finish a session whose items are all answered; the attention checks choose the code.
+
+    Idempotent: a finished session gets its code again (a lost redirect must not cost a
+    participant their reward).
+    """
+    now = _now(now)
+    with transaction.atomic():
+        session = Session.objects.select_for_update().select_related("study").get(pk=session.pk)
+        if session.is_active:
+            remaining = session.assignments.filter(answered__isnull=True, withdrawn=False).count()
+            if remaining:
+                raise Conflict(f"{remaining} item(s) are still to be answered", code="not_finished")
+            failures = Response.objects.filter(assignment__session=session, correct=False).count()
+            failed = failures > session.study.max_attention_failures
+            session.status = Session.Status.FAILED_ATTENTION if failed else Session.Status.COMPLETED
+            session.finished = now
+            session.last_seen = now
+            session.save(update_fields=["status", "finished", "last_seen"])
+        return completion_for(session)
+
+
+PLAYBACK_EVENTS = ("error", "stalled", "play", "ended")
+
+
+def playback_event_record(*, session: Session, item, slot, event, detail, now: dt.datetime | None = None) -> None:
+    """Log what the browser reported about playback (errors above all)."""
+    if event not in PLAYBACK_EVENTS:
+        raise BadRequest(f"event {event!r} is not one of {', '.join(PLAYBACK_EVENTS)}", code="invalid_event")
+    if not isinstance(detail, str) or not isinstance(slot, str) or len(slot) > 10:
+        raise BadRequest("slot and detail must be strings", code="invalid_event")
+    item_obj = None
+    if item is not None:
+        if isinstance(item, bool) or not isinstance(item, int):
+            raise BadRequest("item must be an item id", code="invalid_item")
+        found = session.assignments.filter(item_id=item).select_related("item").first()
+        if found is None:
+            raise NotFound(f"item {item} is not assigned to this session", code="item_not_assigned")
+        item_obj = found.item
+    PlaybackEvent.objects.create(
+        session=session, item=item_obj, slot=slot, event=event, detail=detail[:2000], created=_now(now)
+    )

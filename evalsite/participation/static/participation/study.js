@@ -1,0 +1,255 @@
+// The participant page: consent, instructions, the items, the completion code.
+// Everything goes through the participant API (docs/participant-api.md); the server checks
+// every answer again (must-watch, order, choices), so this page only has to be honest, not trusted.
+"use strict";
+
+(function () {
+  const config = JSON.parse(document.getElementById("study-config").textContent);
+  const api = "/api/v1";
+  const $ = (id) => document.getElementById(id);
+  const storageKey = (pid) => `vtts:${config.slug}:${pid}`;
+  let participant = config.participant;
+  let token = null;
+  let current = null; // {item, shownAt, played: {slot: seconds}, ended: Set}
+  const preloaded = new Map();
+
+  function show(id) {
+    for (const section of document.querySelectorAll("main > section")) section.hidden = section.id !== id;
+    const heading = $(id) && $(id).querySelector("h2");
+    if (heading) {
+      heading.setAttribute("tabindex", "-1");
+      heading.focus({ preventScroll: true });
+    }
+  }
+
+  function status(text) {
+    $("status").textContent = text || "";
+  }
+
+  async function call(method, path, body) {
+    const response = await fetch(api + path, {
+      method,
+      headers: body ? { "Content-Type": "application/json" } : {},
+      body: body ? JSON.stringify(body) : undefined,
+      credentials: "same-origin",
+    });
+    let data = {};
+    try {
+      data = await response.json();
+    } catch (error) {
+      data = { error: "bad_response", message: `the server answered ${response.status}` };
+    }
+    return { status: response.status, ok: response.ok, data };
+  }
+
+  function setProgress(progress) {
+    if (!progress) return;
+    const bar = document.querySelector(".progress");
+    const percent = progress.total ? Math.round((100 * progress.done) / progress.total) : 0;
+    bar.hidden = false;
+    bar.setAttribute("aria-valuenow", String(percent));
+    bar.querySelector(".progress-fill").style.width = `${percent}%`;
+    document.querySelector(".progress-text").textContent = `${progress.done} of ${progress.total} done`;
+  }
+
+  function finish(code, redirectUrl) {
+    localStorage.removeItem(storageKey(participant));
+    $("completion-code").textContent = code;
+    show("done");
+    if (redirectUrl) {
+      $("redirect-link").href = redirectUrl;
+      $("redirect-note").hidden = false;
+      setTimeout(() => window.location.assign(redirectUrl), 3000);
+    }
+  }
+
+  async function start(consent) {
+    status("");
+    const result = await call("POST", `/studies/${config.slug}/sessions`, {
+      participant_id: participant,
+      platform: config.platform,
+      consent,
+    });
+    if (!result.ok) {
+      status(result.data.message || "Something went wrong; please try again.");
+      return;
+    }
+    token = result.data.session;
+    if (result.data.completion_code !== undefined) {
+      finish(result.data.completion_code, result.data.redirect_url);
+      return;
+    }
+    localStorage.setItem(storageKey(participant), token);
+    if (result.data.resumed) {
+      status("Welcome back: you are continuing where you left off.");
+      next();
+    } else {
+      show("instructions");
+    }
+  }
+
+  function logEvent(slot, event, detail) {
+    if (!token) return;
+    call("POST", `/sessions/${token}/events`, {
+      item: current ? current.item.id : null,
+      slot,
+      event,
+      detail: detail || "",
+    });
+  }
+
+  function preload(stimuli) {
+    for (const stimulus of stimuli || []) {
+      if (preloaded.has(stimulus.url)) continue;
+      const media = document.createElement(stimulus.media === "audio" ? "audio" : "video");
+      media.preload = "auto";
+      media.muted = true;
+      media.src = stimulus.url;
+      preloaded.set(stimulus.url, media);
+    }
+  }
+
+  function unlockWhenWatched() {
+    const watched = current.item.stimuli.every((s) => current.ended.has(s.slot));
+    for (const button of $("choices").querySelectorAll("button")) button.disabled = !watched;
+    if (watched) status("You can answer now.");
+  }
+
+  function mediaElement(stimulus) {
+    const figure = document.createElement("figure");
+    figure.className = `slot slot-${stimulus.slot}`;
+    const media = document.createElement(stimulus.media === "audio" ? "audio" : "video");
+    media.src = stimulus.url;
+    media.controls = true;
+    media.preload = "auto";
+    media.playsInline = true;
+    media.setAttribute("playsinline", "");
+    media.dataset.slot = stimulus.slot;
+    media.setAttribute("aria-label", labelFor(stimulus.slot));
+    // Only continuous playback counts: skipping ahead does not add to the seconds played.
+    let last = 0;
+    media.addEventListener("timeupdate", () => {
+      const step = media.currentTime - last;
+      if (step > 0 && step < 1.0) current.played[stimulus.slot] = (current.played[stimulus.slot] || 0) + step;
+      last = media.currentTime;
+    });
+    media.addEventListener("seeked", () => {
+      last = media.currentTime;
+    });
+    media.addEventListener("ended", () => {
+      current.ended.add(stimulus.slot);
+      if (!config.allowReplay) media.controls = false;
+      unlockWhenWatched();
+    });
+    media.addEventListener("error", () => {
+      const error = media.error;
+      logEvent(stimulus.slot, "error", error ? `code ${error.code}: ${error.message || ""}` : "unknown");
+      status("This clip could not be played. Please reload the page; your progress is kept.");
+    });
+    media.addEventListener("stalled", () => logEvent(stimulus.slot, "stalled", ""));
+    const caption = document.createElement("figcaption");
+    caption.textContent = labelFor(stimulus.slot);
+    figure.append(media, caption);
+    return figure;
+  }
+
+  function labelFor(slot) {
+    return { left: "Left", right: "Right", main: current && current.item.stimuli[0].media === "audio" ? "Recording" : "Video" }[slot];
+  }
+
+  function render(item) {
+    current = { item, shownAt: performance.now(), played: {}, ended: new Set() };
+    $("practice-badge").hidden = !item.practice;
+    $("prompt").textContent = item.prompt;
+    const stimuli = $("stimuli");
+    stimuli.replaceChildren(...item.stimuli.map(mediaElement));
+    const choices = $("choices");
+    choices.replaceChildren(
+      ...item.choices.map((choice) => {
+        const button = document.createElement("button");
+        button.type = "button";
+        button.className = "choice";
+        button.dataset.value = choice.value;
+        button.disabled = true;
+        button.innerHTML = `<kbd></kbd><span></span>`;
+        button.querySelector("kbd").textContent = choice.key;
+        button.querySelector("span").textContent = choice.label;
+        button.setAttribute("aria-keyshortcuts", choice.key);
+        button.addEventListener("click", () => answer(choice.value));
+        return button;
+      }),
+    );
+    show("task");
+    status("Play the clip" + (item.stimuli.length > 1 ? "s" : "") + " to the end to unlock the answers.");
+  }
+
+  async function next() {
+    const result = await call("GET", `/sessions/${token}/next`);
+    if (!result.ok) {
+      status(result.data.message);
+      return;
+    }
+    setProgress(result.data.progress);
+    if (result.data.item === null) {
+      const done = await call("POST", `/sessions/${token}/complete`);
+      if (done.ok) finish(done.data.completion_code, done.data.redirect_url);
+      else status(done.data.message);
+      return;
+    }
+    render(result.data.item);
+    preload(result.data.preload);
+  }
+
+  let sending = false;
+  async function answer(value) {
+    if (!current || sending) return;
+    const buttons = [...$("choices").querySelectorAll("button")];
+    if (buttons.some((b) => b.disabled)) return;
+    sending = true;
+    buttons.forEach((b) => (b.disabled = true));
+    const result = await call("POST", `/sessions/${token}/responses`, {
+      item: current.item.id,
+      answer: value,
+      response_ms: Math.round(performance.now() - current.shownAt),
+      played: current.played,
+    });
+    sending = false;
+    if (result.ok || result.data.error === "reservation_expired" || result.data.error === "already_answered") {
+      next();
+    } else {
+      status(result.data.message);
+      unlockWhenWatched();
+    }
+  }
+
+  document.addEventListener("keydown", (event) => {
+    if ($("task").hidden || event.altKey || event.ctrlKey || event.metaKey) return;
+    const button = [...$("choices").querySelectorAll("button")].find((b) => b.querySelector("kbd").textContent === event.key);
+    if (button && !button.disabled) {
+      event.preventDefault();
+      answer(button.dataset.value);
+    }
+  });
+
+  function begin() {
+    const saved = localStorage.getItem(storageKey(participant));
+    if (saved) {
+      token = saved;
+      start(true);
+    } else {
+      show("consent");
+    }
+  }
+
+  if (!$("consent")) return; // a closed study
+  $("consent-yes").addEventListener("click", () => start(true));
+  $("consent-no").addEventListener("click", () => start(false));
+  $("start").addEventListener("click", next);
+  $("identify-form").addEventListener("submit", (event) => {
+    event.preventDefault();
+    participant = $("participant-id").value.trim();
+    if (participant) begin();
+  });
+  if (participant) begin();
+  else show("identify");
+})();

@@ -1,0 +1,38 @@
+"""The participant pages: one page per study, driven by the participant API."""
+
+from __future__ import annotations
+
+from django.shortcuts import get_object_or_404, render
+from django.views.decorators.http import require_safe
+
+from evalsite.studies.kinds import kind_of
+from evalsite.studies.models import Study
+
+PROLIFIC_PARAMETERS = ("PROLIFIC_PID", "STUDY_ID", "SESSION_ID")
+
+
+def participant_from_query(query) -> tuple[str, dict]:
+    """The participant's id and platform parameters from the entry URL's query string."""
+    platform = {name: query[name] for name in PROLIFIC_PARAMETERS if query.get(name)}
+    participant = query.get("PROLIFIC_PID") or query.get("participant") or ""
+    return participant.strip()[:200], platform
+
+
+@require_safe
+def study_page(request, slug: str):
+    """Consent, instructions with a practice item, the tasks and the completion code."""
+    study = get_object_or_404(Study, slug=slug)
+    participant, platform = participant_from_query(request.GET)
+    kind = kind_of(study)
+    config = {
+        "slug": study.slug,
+        "participant": participant,
+        "platform": platform,
+        "task": kind.name,
+        "allowReplay": study.allow_replay,
+    }
+    return render(
+        request,
+        "participation/study.html",
+        {"study": study, "kind": kind, "config": config, "open": study.is_open},
+    )

@@ -1,0 +1,1 @@
+"""Systems, sentences, stimuli, studies and their items; the declared task kinds."""

@@ -1,0 +1,122 @@
+"""Admin for researchers: systems, sentences, stimuli, studies and their items."""
+
+from __future__ import annotations
+
+from django.contrib import admin
+from django.db.models import Count, Q
+from django.urls import reverse
+from django.utils.html import format_html
+
+from evalsite.studies.models import Item, Sentence, Stimulus, Study, System
+
+
+@admin.register(System)
+class SystemAdmin(admin.ModelAdmin):
+    list_display = ["slug", "name", "source", "n_stimuli"]
+    list_filter = ["source"]
+    search_fields = ["slug", "name"]
+
+    def get_queryset(self, request):
+        return super().get_queryset(request).annotate(stimulus_count=Count("stimuli"))
+
+    @admin.display(description="stimuli", ordering="stimulus_count")
+    def n_stimuli(self, obj):
+        return obj.stimulus_count
+
+
+@admin.register(Sentence)
+class SentenceAdmin(admin.ModelAdmin):
+    list_display = ["key", "text"]
+    search_fields = ["key", "text"]
+
+
+@admin.register(Stimulus)
+class StimulusAdmin(admin.ModelAdmin):
+    list_display = ["__str__", "system", "sentence", "emotion", "modality", "role", "duration", "preview"]
+    list_filter = ["system", "modality", "emotion", "role"]
+    search_fields = ["public_id", "sentence__key", "sentence__text"]
+    readonly_fields = ["public_id", "checksum", "duration", "width", "height", "created", "preview"]
+    raw_id_fields = ["sentence"]
+
+    @admin.display(description="file")
+    def preview(self, obj):
+        if not obj.pk:
+            return "-"
+        return format_html('<a href="{}">play</a>', reverse("stimulus-media", args=[obj.public_id]))
+
+
+class ItemInline(admin.TabularInline):
+    model = Item
+    extra = 0
+    fields = ["role", "sentence", "emotion", "condition", "first", "second", "expected", "target_ratings", "complete"]
+    readonly_fields = ["complete"]
+    raw_id_fields = ["first", "second", "sentence"]
+    show_change_link = True
+
+    @admin.display(description="complete ratings")
+    def complete(self, obj):
+        if not obj.pk:
+            return "-"
+        return obj.assignments.filter(answered__isnull=False, withdrawn=False).count()
+
+
+@admin.register(Study)
+class StudyAdmin(admin.ModelAdmin):
+    list_display = ["slug", "title", "kind", "is_open", "n_items", "ratings", "participants", "link"]
+    list_filter = ["kind", "is_open", "platform"]
+    search_fields = ["slug", "title"]
+    inlines = [ItemInline]
+    fieldsets = [
+        (None, {"fields": ["slug", "title", "kind", "is_open"]}),
+        (
+            "Design",
+            {"fields": ["ratings_per_item", "items_per_participant", "allow_replay", "reservation_timeout"]},
+        ),
+        ("Texts", {"fields": ["consent_text", "instructions"]}),
+        (
+            "Crowd platform",
+            {
+                "fields": [
+                    "platform",
+                    "completion_url",
+                    "code_completed",
+                    "code_failed_attention",
+                    "code_no_consent",
+                    "max_attention_failures",
+                ]
+            },
+        ),
+    ]
+
+    def get_queryset(self, request):
+        return (
+            super()
+            .get_queryset(request)
+            .annotate(
+                item_count=Count("items", filter=Q(items__role=Item.Role.TEST), distinct=True),
+                session_count=Count("sessions", distinct=True),
+            )
+        )
+
+    @admin.display(description="items", ordering="item_count")
+    def n_items(self, obj):
+        return obj.item_count
+
+    @admin.display(description="participants", ordering="session_count")
+    def participants(self, obj):
+        return obj.session_count
+
+    @admin.display(description="complete ratings / target")
+    def ratings(self, obj):
+        from evalsite.participation.models import Assignment
+
+        done = Assignment.objects.filter(
+            item__study=obj, item__role=Item.Role.TEST, answered__isnull=False, withdrawn=False
+        ).count()
+        target = sum(obj.items.filter(role=Item.Role.TEST).values_list("target_ratings", flat=True))
+        return f"{done} / {target}"
+
+    @admin.display(description="participant link")
+    def link(self, obj):
+        url = reverse("study-page", args=[obj.slug])
+        return format_html('<a href="{}">{}</a>', url, url)

@@ -1,0 +1,188 @@
+"""What a study is made of: systems, sentences, stimuli, and studies with their items.
+
+Nothing here decides anything; writes live in ``services``, reads in ``selectors``.
+"""
+
+from __future__ import annotations
+
+import secrets
+
+from django.db import models
+
+from synthesis import EMOTIONS
+
+EMOTION_CHOICES = [(name, name) for name in EMOTIONS]
+
+
+def opaque_id() -> str:
+    """A random identifier for anything a participant can see (stimulus URLs, file names)."""
+    return secrets.token_hex(16)
+
+
+class System(models.Model):
+    """A producer of stimuli: an AAM variant, original footage, another group's published samples."""
+
+    class Source(models.TextChoices):
+        SYNTHESIZER = "synthesizer", "embedded synthesizer"
+        ORIGINAL = "original", "original footage"
+        EXTERNAL = "external", "external (imported files)"
+
+    slug = models.SlugField(unique=True, help_text="Short name used in study specs, e.g. 'full' or 'original'.")
+    name = models.CharField(max_length=200)
+    source = models.CharField(max_length=20, choices=Source.choices, default=Source.EXTERNAL)
+    description = models.TextField(blank=True)
+    voice = models.CharField(
+        max_length=500, blank=True, help_text="For synthesizer systems: the voice directory (blank: the default voice)."
+    )
+
+    class Meta:
+        ordering = ["slug"]
+
+    def __str__(self) -> str:
+        return self.slug
+
+
+class Sentence(models.Model):
+    """A sentence that stimuli say; ``key`` is its stable name in specs and manifests."""
+
+    key = models.SlugField(unique=True)
+    text = models.TextField()
+
+    class Meta:
+        ordering = ["key"]
+
+    def __str__(self) -> str:
+        return self.key
+
+
+class Stimulus(models.Model):
+    """One media file shown to participants. Its file name and URL carry only ``public_id``."""
+
+    class Modality(models.TextChoices):
+        AUDIOVISUAL = "av", "video + audio"
+        VIDEO = "video", "video only"
+        AUDIO = "audio", "audio only"
+
+    class Role(models.TextChoices):
+        TEST = "test", "test"
+        BROKEN = "broken", "deliberately broken (gold items)"
+        TRAP = "trap", "trapping card"
+
+    public_id = models.CharField(max_length=32, unique=True, default=opaque_id, editable=False)
+    file = models.FileField(upload_to="stimuli/", max_length=300)
+    system = models.ForeignKey(System, on_delete=models.PROTECT, related_name="stimuli")
+    sentence = models.ForeignKey(Sentence, on_delete=models.PROTECT, related_name="stimuli", null=True, blank=True)
+    emotion = models.CharField(max_length=20, choices=EMOTION_CHOICES, blank=True)
+    modality = models.CharField(max_length=10, choices=Modality.choices, default=Modality.AUDIOVISUAL)
+    role = models.CharField(max_length=10, choices=Role.choices, default=Role.TEST)
+    trap_answer = models.CharField(
+        max_length=40, blank=True, help_text="For trapping cards: the answer the card asks for."
+    )
+    duration = models.FloatField(help_text="Seconds.")
+    width = models.PositiveIntegerField(null=True, blank=True)
+    height = models.PositiveIntegerField(null=True, blank=True)
+    checksum = models.CharField(max_length=64, help_text="SHA-256 of the file.")
+    created = models.DateTimeField(auto_now_add=True)
+
+    class Meta:
+        ordering = ["system", "sentence", "emotion", "modality"]
+        verbose_name_plural = "stimuli"
+        indexes = [models.Index(fields=["system", "sentence", "emotion", "modality"])]
+
+    def __str__(self) -> str:
+        parts = [self.system.slug, self.sentence.key if self.sentence else "-", self.emotion or "-", self.modality]
+        if self.role != self.Role.TEST:
+            parts.append(self.role)
+        return "/".join(parts)
+
+    @property
+    def media(self) -> str:
+        return "audio" if self.modality == self.Modality.AUDIO else "video"
+
+
+class Study(models.Model):
+    """A study of one task kind, with its settings, texts and completion codes."""
+
+    class Kind(models.TextChoices):
+        PREFERENCE = "preference", "side-by-side preference"
+        REALISM = "realism", "realism rating (1-5)"
+        EMOTION = "emotion", "emotion recognition"
+
+    class Platform(models.TextChoices):
+        PROLIFIC = "prolific", "Prolific"
+        GENERIC = "generic", "other (link + completion code)"
+
+    slug = models.SlugField(unique=True)
+    title = models.CharField(max_length=200)
+    kind = models.CharField(max_length=20, choices=Kind.choices)
+    is_open = models.BooleanField(default=True, help_text="Closed studies accept no new participants.")
+    platform = models.CharField(max_length=20, choices=Platform.choices, default=Platform.PROLIFIC)
+    ratings_per_item = models.PositiveIntegerField(default=10)
+    items_per_participant = models.PositiveIntegerField(default=20)
+    allow_replay = models.BooleanField(default=True)
+    reservation_timeout = models.PositiveIntegerField(
+        default=1800, help_text="Seconds an unanswered item stays reserved for a participant."
+    )
+    max_attention_failures = models.PositiveIntegerField(
+        default=0, help_text="Attention-check items a participant may get wrong and still count as completed."
+    )
+    consent_text = models.TextField()
+    instructions = models.TextField()
+    completion_url = models.CharField(
+        max_length=500,
+        blank=True,
+        help_text="Where finished participants go; '{code}' is replaced by the completion code. "
+        "Blank for Prolific means https://app.prolific.com/submissions/complete?cc={code}.",
+    )
+    code_completed = models.CharField(max_length=40)
+    code_failed_attention = models.CharField(max_length=40)
+    code_no_consent = models.CharField(max_length=40)
+    created = models.DateTimeField(auto_now_add=True)
+
+    class Meta:
+        ordering = ["slug"]
+        verbose_name_plural = "studies"
+
+    def __str__(self) -> str:
+        return self.slug
+
+
+class Item(models.Model):
+    """One thing to rate: a pair (preference) or one stimulus (realism, emotion).
+
+    ``role`` separates the rated items from the practice item and the attention checks (gold and
+    trapping items), which are shown to every participant and never analysed as data.
+    """
+
+    class Role(models.TextChoices):
+        TEST = "test", "test"
+        PRACTICE = "practice", "practice"
+        GOLD = "gold", "gold (known answer)"
+        TRAP = "trap", "trapping card"
+
+    study = models.ForeignKey(Study, on_delete=models.CASCADE, related_name="items")
+    role = models.CharField(max_length=10, choices=Role.choices, default=Role.TEST)
+    sentence = models.ForeignKey(Sentence, on_delete=models.PROTECT, null=True, blank=True)
+    emotion = models.CharField(max_length=20, choices=EMOTION_CHOICES, blank=True, help_text="The true emotion.")
+    condition = models.CharField(
+        max_length=10, choices=Stimulus.Modality.choices, default=Stimulus.Modality.AUDIOVISUAL
+    )
+    first = models.ForeignKey(Stimulus, on_delete=models.PROTECT, related_name="+")
+    second = models.ForeignKey(
+        Stimulus, on_delete=models.PROTECT, related_name="+", null=True, blank=True, help_text="Preference only."
+    )
+    expected = models.JSONField(
+        default=list, blank=True, help_text="Attention checks: the answers that pass, in the kind's canonical terms."
+    )
+    target_ratings = models.PositiveIntegerField()
+
+    class Meta:
+        ordering = ["study", "id"]
+
+    def __str__(self) -> str:
+        label = str(self.first) if self.second is None else f"{self.first} vs {self.second}"
+        return f"{self.study.slug}#{self.pk} {label}"
+
+    @property
+    def is_attention_check(self) -> bool:
+        return self.role in (self.Role.GOLD, self.Role.TRAP)

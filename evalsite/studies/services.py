@@ -1,0 +1,104 @@
+"""Writes for studies and stimuli: add a stimulus file, create a study from a validated spec."""
+
+from __future__ import annotations
+
+import hashlib
+import shutil
+import tempfile
+from pathlib import Path
+
+from django.conf import settings
+from django.db import transaction
+
+from evalsite.studies.models import Item, Sentence, Stimulus, Study, System
+from evalsite.studies.spec import StudyPlan
+from synthesis.media import probe_media
+
+MEDIA_SUFFIXES = {".mp4", ".m4a", ".wav", ".webm", ".mp3", ".ogg"}
+
+
+def sha256_of(path: Path) -> str:
+    digest = hashlib.sha256()
+    with open(path, "rb") as handle:
+        for block in iter(lambda: handle.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
+
+
+def system_get_or_create(*, slug: str, name: str = "", source: str = System.Source.EXTERNAL) -> System:
+    system, _ = System.objects.get_or_create(slug=slug, defaults={"name": name or slug, "source": source})
+    return system
+
+
+def sentence_get_or_create(*, key: str, text: str) -> Sentence:
+    sentence, created = Sentence.objects.get_or_create(key=key, defaults={"text": text})
+    if not created and text and sentence.text != text:
+        raise ValueError(f"sentence {key!r} exists with a different text: {sentence.text!r}")
+    return sentence
+
+
+def stimulus_create(
+    *,
+    path: Path,
+    system: System,
+    sentence: Sentence | None,
+    emotion: str = "",
+    modality: str = Stimulus.Modality.AUDIOVISUAL,
+    role: str = Stimulus.Role.TEST,
+    trap_answer: str = "",
+) -> Stimulus:
+    """Copy a media file into the media store under an opaque name and record it.
+
+    The file is probed first (duration, size, streams) so that a file ffmpeg cannot read, or one
+    whose streams contradict ``modality``, is refused before anything is stored.
+    """
+    path = Path(path)
+    suffix = path.suffix.lower()
+    if suffix not in MEDIA_SUFFIXES:
+        raise ValueError(
+            f"{path}: {suffix or 'no suffix'} is not a media type the site serves ({', '.join(sorted(MEDIA_SUFFIXES))})"
+        )
+    facts = probe_media(path)
+    if modality == Stimulus.Modality.AUDIO and facts["has_video"]:
+        raise ValueError(f"{path}: has a video stream but modality is 'audio'")
+    if modality != Stimulus.Modality.AUDIO and not facts["has_video"]:
+        raise ValueError(f"{path}: has no video stream but modality is {modality!r}")
+    if modality == Stimulus.Modality.AUDIOVISUAL and not facts["has_audio"]:
+        raise ValueError(f"{path}: has no audio stream but modality is 'av' (use 'video' for silent clips)")
+    stimulus = Stimulus(
+        system=system,
+        sentence=sentence,
+        emotion=emotion,
+        modality=modality,
+        role=role,
+        trap_answer=trap_answer,
+        duration=facts["duration"],
+        width=facts["size"][0] if facts["size"] else None,
+        height=facts["size"][1] if facts["size"] else None,
+        checksum=sha256_of(path),
+    )
+    name = f"stimuli/{stimulus.public_id}{suffix}"
+    target = Path(settings.MEDIA_ROOT) / name
+    target.parent.mkdir(parents=True, exist_ok=True)
+    # Copy to a temporary name and rename, so a full disk never leaves a truncated stimulus.
+    with (
+        open(path, "rb") as source,
+        tempfile.NamedTemporaryFile(dir=target.parent, prefix=".incoming.", delete=False) as staged,
+    ):
+        shutil.copyfileobj(source, staged)
+    Path(staged.name).replace(target)
+    stimulus.file.name = name
+    try:
+        stimulus.save()
+    except Exception:
+        target.unlink(missing_ok=True)
+        raise
+    return stimulus
+
+
+@transaction.atomic
+def study_create(*, plan: StudyPlan) -> Study:
+    """Create the study and its items from a validated plan (see ``spec.plan_study``)."""
+    study = Study.objects.create(**plan.study_fields)
+    Item.objects.bulk_create(Item(study=study, **fields) for fields in plan.items)
+    return study

@@ -1,0 +1,287 @@
+"""The study spec (docs/study-spec.md): parse and validate JSON into a plan of a study and its items.
+
+Validation is complete before anything is written: every problem is collected, and each names
+what is wrong and where, e.g. the stimulus a preference pair is missing.
+"""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass, field
+
+from evalsite.studies.kinds import KINDS
+from evalsite.studies.models import Item, Sentence, Stimulus, Study, System
+from synthesis import EMOTIONS
+
+DEFAULT_CONSENT = (
+    "This study is part of research on talking-head synthesis. You will watch or listen to short clips "
+    "and answer a question about each. It takes about ten minutes. We record your answers and how long "
+    "you take, linked to your platform ID only. You may stop at any time."
+)
+DEFAULT_INSTRUCTIONS = {
+    "preference": "You will see two videos of a talking face saying the same sentence. Watch both, then "
+    "say which looks more natural, or that you have no preference.",
+    "realism": "You will see videos of a talking face. Rate how real each looks, from 1 (completely unreal) "
+    "to 5 (completely real).",
+    "emotion": "You will see and/or hear a speaker saying a sentence. Choose the emotion they express.",
+}
+KNOWN_KEYS = {
+    "slug", "title", "kind", "systems", "pairs", "sentences", "emotions", "conditions", "ratings_per_item",
+    "items_per_participant", "allow_replay", "reservation_timeout", "platform", "completion_url", "codes",
+    "texts", "practice", "gold", "traps", "max_attention_failures", "open",
+}  # fmt: skip
+
+
+class SpecError(ValueError):
+    """The spec cannot be used; ``problems`` lists every reason."""
+
+    def __init__(self, problems: list[str]):
+        super().__init__("; ".join(problems))
+        self.problems = problems
+
+
+@dataclass
+class StudyPlan:
+    study_fields: dict
+    items: list[dict] = field(default_factory=list)
+
+
+def _stimulus_key(system: str, sentence: str, emotion: str, modality: str, role: str = "test") -> tuple:
+    return (system, sentence, emotion, modality, role)
+
+
+class _Catalogue:
+    """The stimuli in the database, found by (system, sentence, emotion, modality, role)."""
+
+    def __init__(self):
+        self.by_key: dict[tuple, Stimulus] = {}
+        for stimulus in Stimulus.objects.select_related("system", "sentence"):
+            key = _stimulus_key(
+                stimulus.system.slug,
+                stimulus.sentence.key if stimulus.sentence else "",
+                stimulus.emotion,
+                stimulus.modality,
+                stimulus.role,
+            )
+            self.by_key.setdefault(key, stimulus)
+
+    def find(self, problems: list[str], where: str, ref) -> Stimulus | None:
+        if not isinstance(ref, dict) or "system" not in ref:
+            problems.append(f"{where}: a stimulus is an object with system, sentence, emotion, modality")
+            return None
+        key = _stimulus_key(
+            str(ref["system"]),
+            str(ref.get("sentence", "")),
+            str(ref.get("emotion", "")),
+            str(ref.get("modality", "av")),
+            str(ref.get("role", "test")),
+        )
+        found = self.by_key.get(key)
+        if found is None:
+            problems.append(
+                f"{where}: no stimulus for system {key[0]!r}, sentence {key[1]!r}, emotion {key[2]!r}, "
+                f"modality {key[3]!r}" + (f", role {key[4]!r}" if key[4] != "test" else "")
+            )
+        return found
+
+
+def _list_of_strings(spec: dict, name: str, problems: list[str], default=None) -> list[str]:
+    value = spec.get(name, default)
+    if not isinstance(value, list) or not value or not all(isinstance(v, str) for v in value):
+        problems.append(f"{name!r} must be a non-empty list of strings")
+        return []
+    return value
+
+
+def _positive_int(spec: dict, name: str, default: int, problems: list[str]) -> int:
+    value = spec.get(name, default)
+    if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+        problems.append(f"{name!r} must be a positive integer, not {value!r}")
+        return default
+    return value
+
+
+def plan_study(spec: dict) -> StudyPlan:
+    """Validate ``spec`` against the database; return the plan or raise ``SpecError``."""
+    if not isinstance(spec, dict):
+        raise SpecError(["the spec must be a JSON object"])
+    problems: list[str] = [f"unknown key {key!r}" for key in sorted(set(spec) - KNOWN_KEYS)]
+    slug, kind_name = spec.get("slug"), spec.get("kind")
+    if not isinstance(slug, str) or not slug or not slug.replace("-", "").replace("_", "").isalnum():
+        problems.append(f"'slug' must be letters, digits, - and _, not {slug!r}")
+    elif Study.objects.filter(slug=slug).exists():
+        problems.append(f"a study {slug!r} exists already; choose another slug")
+    if kind_name not in KINDS:
+        raise SpecError([*problems, f"'kind' must be one of {', '.join(KINDS)}, not {kind_name!r}"])
+    systems = _list_of_strings(spec, "systems", problems)
+    known_systems = set(System.objects.values_list("slug", flat=True))
+    problems += [
+        f"unknown system {s!r} (known: {', '.join(sorted(known_systems)) or 'none'})"
+        for s in systems
+        if s not in known_systems
+    ]
+    sentences = _list_of_strings(spec, "sentences", problems)
+    known_sentences = set(Sentence.objects.values_list("key", flat=True))
+    problems += [f"unknown sentence {s!r}" for s in sentences if s not in known_sentences]
+    emotions = _list_of_strings(spec, "emotions", problems, default=["neutral"])
+    problems += [f"unknown emotion {e!r} (use {', '.join(EMOTIONS)})" for e in emotions if e not in EMOTIONS]
+    conditions = _list_of_strings(spec, "conditions", problems, default=["av"])
+    problems += [
+        f"unknown condition {c!r} (use av, video, audio)" for c in conditions if c not in Stimulus.Modality.values
+    ]
+    ratings = _positive_int(spec, "ratings_per_item", 10, problems)
+    per_participant = _positive_int(spec, "items_per_participant", 20, problems)
+    timeout = _positive_int(spec, "reservation_timeout", 1800, problems)
+    max_failures = spec.get("max_attention_failures", 0)
+    if isinstance(max_failures, bool) or not isinstance(max_failures, int) or max_failures < 0:
+        problems.append(f"'max_attention_failures' must be a whole number >= 0, not {max_failures!r}")
+    codes = spec.get("codes", {})
+    if not isinstance(codes, dict) or not all(
+        isinstance(codes.get(k), str) and codes.get(k) for k in ("completed", "failed_attention", "no_consent")
+    ):
+        problems.append("'codes' must give completed, failed_attention and no_consent as non-empty strings")
+        codes = {}
+    elif len({codes["completed"], codes["failed_attention"], codes["no_consent"]}) < 3:
+        problems.append("the three completion codes must differ")
+    texts = spec.get("texts", {}) if isinstance(spec.get("texts", {}), dict) else {}
+    platform = spec.get("platform", Study.Platform.PROLIFIC)
+    if platform not in Study.Platform.values:
+        problems.append(f"'platform' must be one of {', '.join(Study.Platform.values)}, not {platform!r}")
+    completion_url = spec.get("completion_url", "")
+    if platform == Study.Platform.GENERIC and completion_url and "{code}" not in completion_url:
+        problems.append("'completion_url' must contain {code} where the completion code goes")
+
+    catalogue = _Catalogue()
+    kind = KINDS[kind_name]
+    items: list[dict] = []
+    if kind.name == "preference":
+        pairs = spec.get("pairs") or [list(p) for p in itertools.combinations(systems, 2)]
+        for pair in pairs:
+            if not (isinstance(pair, list) and len(pair) == 2 and all(p in systems for p in pair)):
+                problems.append(f"pair {pair!r} must be two of the study's systems")
+                continue
+            for sentence, emotion, condition in itertools.product(sentences, emotions, conditions):
+                where = f"pair {pair[0]}/{pair[1]}"
+                ref = {"sentence": sentence, "emotion": emotion, "modality": condition}
+                first = catalogue.find(problems, where, {**ref, "system": pair[0]})
+                second = catalogue.find(problems, where, {**ref, "system": pair[1]})
+                items.append(_item(first, second, sentence, emotion, condition, ratings))
+    else:
+        for system, sentence, emotion, condition in itertools.product(systems, sentences, emotions, conditions):
+            ref = {"system": system, "sentence": sentence, "emotion": emotion, "modality": condition}
+            items.append(
+                _item(catalogue.find(problems, f"item {system}", ref), None, sentence, emotion, condition, ratings)
+            )
+    items += _attention_items(spec, kind, catalogue, problems)
+    if problems:
+        raise SpecError(problems)
+    sentence_ids = dict(Sentence.objects.values_list("key", "id"))
+    for item in items:
+        item["sentence_id"] = sentence_ids.get(item.pop("sentence_key", None))
+    study_fields = {
+        "slug": slug,
+        "title": spec.get("title") or slug,
+        "kind": kind.name,
+        "is_open": bool(spec.get("open", True)),
+        "platform": platform,
+        "ratings_per_item": ratings,
+        "items_per_participant": per_participant,
+        "allow_replay": bool(spec.get("allow_replay", True)),
+        "reservation_timeout": timeout,
+        "max_attention_failures": max_failures,
+        "consent_text": texts.get("consent") or DEFAULT_CONSENT,
+        "instructions": texts.get("instructions") or DEFAULT_INSTRUCTIONS[kind.name],
+        "completion_url": completion_url,
+        "code_completed": codes["completed"],
+        "code_failed_attention": codes["failed_attention"],
+        "code_no_consent": codes["no_consent"],
+    }
+    return StudyPlan(study_fields, items)
+
+
+def _item(first, second, sentence, emotion, condition, target, role=Item.Role.TEST, expected=None) -> dict:
+    return {
+        "role": role,
+        "first": first,
+        "second": second,
+        "sentence_key": sentence,
+        "emotion": emotion,
+        "condition": condition,
+        "target_ratings": target,
+        "expected": expected or [],
+    }
+
+
+def _attention_items(spec: dict, kind, catalogue: _Catalogue, problems: list[str]) -> list[dict]:
+    """The practice item, gold items (known answers) and trapping items (a card in the clip)."""
+    out: list[dict] = []
+    paired = kind.name == "preference"
+
+    def stimuli(where: str, entry) -> tuple:
+        if not isinstance(entry, dict):
+            problems.append(f"{where} must be an object")
+            return None, None
+        ref = entry.get("first", entry if not paired else None)
+        first = catalogue.find(problems, where, ref) if ref is not None else None
+        if ref is None:
+            problems.append(f"{where}: give 'first' (and 'second' for preference)")
+        second = catalogue.find(problems, where, entry.get("second")) if paired else None
+        return first, second
+
+    if "practice" in spec:
+        first, second = stimuli("practice", spec["practice"])
+        out.append(
+            _item(
+                first,
+                second,
+                None,
+                first.emotion if first else "",
+                first.modality if first else "av",
+                0,
+                Item.Role.PRACTICE,
+            )
+        )
+    for i, entry in enumerate(spec.get("gold", [])):
+        first, second = stimuli(f"gold[{i}]", entry)
+        expected = entry.get("expected") if isinstance(entry, dict) else None
+        valid = kind.all_canonical_answers()
+        if not isinstance(expected, list) or not expected or not all(e in valid for e in expected):
+            problems.append(f"gold[{i}]: 'expected' must be a list of answers among {', '.join(valid)}")
+        out.append(
+            _item(
+                first,
+                second,
+                None,
+                first.emotion if first else "",
+                first.modality if first else "av",
+                0,
+                Item.Role.GOLD,
+                expected,
+            )
+        )
+    for i, entry in enumerate(spec.get("traps", [])):
+        first, second = stimuli(f"traps[{i}]", entry)
+        if first is not None and first.role != Stimulus.Role.TRAP:
+            problems.append(f"traps[{i}]: the first stimulus must be a trapping card (role 'trap')")
+        # A preference trap's card says "choose this video"; otherwise it names the answer.
+        expected = ["first"] if paired else [first.trap_answer] if first is not None else []
+        if first is not None and not paired and first.trap_answer not in kind.all_canonical_answers():
+            problems.append(
+                f"traps[{i}]: the card asks for {first.trap_answer!r}, not an answer of a {kind.name} study"
+            )
+        out.append(
+            _item(
+                first,
+                second,
+                None,
+                first.emotion if first else "",
+                first.modality if first else "av",
+                0,
+                Item.Role.TRAP,
+                expected,
+            )
+        )
+    return out
+
+
+__all__ = ["SpecError", "StudyPlan", "plan_study"]
