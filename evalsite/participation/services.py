@@ -131,8 +131,29 @@ def _lapsed(session: Session, now: dt.datetime) -> bool:
     return session.last_seen <= alloc.live_since(session.study, now)
 
 
+def _reclaim(session: Session, study: Study, now: dt.datetime) -> None:
+    """A session back after its reservations lapsed: keep each unanswered item only if it still
+    has room with the others' ratings and live reservations counted; withdraw (and where
+    possible replace) the rest. Must run before the session's ``last_seen`` is renewed."""
+    if not _lapsed(session, now):
+        return
+    pending = session.assignments.select_related("item", "session__study").filter(
+        answered__isnull=True, withdrawn=False, item__role=Item.Role.TEST
+    )
+    for assignment in pending.order_by("position"):
+        if not alloc.has_room(assignment, now):
+            assignment.withdrawn = True
+            assignment.save(update_fields=["withdrawn"])
+            _replace(session, study, now)
+
+
+def _touch(session: Session, now: dt.datetime) -> None:
+    session.last_seen = now
+    session.save(update_fields=["last_seen"])
+
+
 def current_assignment(session: Session, now: dt.datetime | None = None) -> Assignment | None:
-    """The assignment to show now (serving it if new), replacing one whose place has gone.
+    """The assignment to show now (serving it if new).
 
     When a participant returns after their reservations lapsed, an item that filled up meanwhile
     is withdrawn from them and, where possible, replaced by another item with room.
@@ -141,24 +162,17 @@ def current_assignment(session: Session, now: dt.datetime | None = None) -> Assi
     _require_active(session)
     with transaction.atomic():
         study = _lock_study(session.study)
-        lapsed = _lapsed(session, now)
-        while True:
-            pending = (
-                session.assignments.select_related("item", "item__first", "item__second", "session__study")
-                .filter(answered__isnull=True, withdrawn=False)
-                .order_by("position")
-                .first()
-            )
-            if pending is None or not lapsed or pending.item.role != Item.Role.TEST or alloc.has_room(pending, now):
-                break
-            pending.withdrawn = True
-            pending.save(update_fields=["withdrawn"])
-            _replace(session, study, now)
+        _reclaim(session, study, now)
+        pending = (
+            session.assignments.select_related("item", "item__first", "item__second", "session__study")
+            .filter(answered__isnull=True, withdrawn=False)
+            .order_by("position")
+            .first()
+        )
         if pending is not None and pending.served is None:
             pending.served = now
             pending.save(update_fields=["served"])
-        session.last_seen = now
-        session.save(update_fields=["last_seen"])
+        _touch(session, now)
         return pending
 
 
@@ -212,7 +226,11 @@ def response_record(*, session: Session, item, answer, response_ms, played, now:
             raise Conflict(f"item {item_id} is not the item being shown", code="out_of_order")
         canonical = kind.canonical(kind.validate(answer), swapped=found.swapped)
         _check_watched(kind, found, played, now)
-        place_lost = _lapsed(session, now) and found.item.role == Item.Role.TEST and not alloc.has_room(found, now)
+        # Someone else may have taken this place while the session was away: then the item is
+        # withdrawn (and replaced if another has room) and the answer is not recorded.
+        _reclaim(session, session.study, now)
+        found.refresh_from_db(fields=["withdrawn"])
+        place_lost = found.withdrawn
         if not place_lost:
             response = Response.objects.create(
                 assignment=found,
@@ -225,14 +243,7 @@ def response_record(*, session: Session, item, answer, response_ms, played, now:
             )
             found.answered = now
             found.save(update_fields=["answered"])
-        else:
-            # Someone else took this place while the session was away: the item is withdrawn
-            # (and replaced if another has room), the answer is not recorded.
-            found.withdrawn = True
-            found.save(update_fields=["withdrawn"])
-            _replace(session, session.study, now)
-        session.last_seen = now
-        session.save(update_fields=["last_seen"])
+        _touch(session, now)
     if place_lost:
         raise Conflict(
             f"item {item_id} went to another participant while this session was away; go on with the next",

@@ -1,0 +1,173 @@
+"""Least-filled assignment and left/right counterbalancing under drop-outs, on a simulated clock."""
+
+from __future__ import annotations
+
+import datetime as dt
+import heapq
+from collections import Counter
+
+import numpy as np
+import pytest
+
+from evalsite.core.errors import Conflict
+from evalsite.participation import services
+from evalsite.participation.models import Assignment, Session
+from evalsite.studies.models import Item
+from tests.evalsite.factories import add_stimuli, create_study
+
+pytestmark = pytest.mark.django_db
+T0 = dt.datetime(2026, 12, 1, 9, 0, tzinfo=dt.UTC)
+
+
+def simulate(study, n_participants: int, rng: np.random.Generator) -> Counter:
+    """Participants arrive every 40 s and answer an item every 25 s. A third of the first 45 drop
+    out after 0-2 answers; a few others leave for twice the reservation time-out and come back."""
+    outcomes = Counter()
+    events = []  # (time, order, participant, action)
+    for i in range(n_participants):
+        heapq.heappush(events, (i * 40.0, i, i, "arrive"))
+    plans, sessions, counter = {}, {}, n_participants
+    while events:
+        t, _, who, action = heapq.heappop(events)
+        now = T0 + dt.timedelta(seconds=t)
+        if action == "arrive":
+            try:
+                sessions[who] = services.session_start(
+                    study=study, participant_id=f"p{who}", consent=True, now=now, seed=who
+                ).session
+            except Conflict as refused:
+                outcomes[refused.code] += 1
+                continue
+            drops = who < 45 and rng.random() < 1 / 3
+            plans[who] = {
+                "drop_after": int(rng.integers(0, 3)) if drops else None,
+                "away": not drops and rng.random() < 0.1,
+                "answered": 0,
+            }
+            action = "next"
+        session = Session.objects.get(pk=sessions[who].pk)
+        plan = plans[who]
+        if action == "next":
+            if plan["drop_after"] is not None and plan["answered"] >= plan["drop_after"]:
+                outcomes["dropped"] += 1
+                continue
+            current = services.current_assignment(session, now=now)
+            if current is None:
+                completion = services.session_complete(session=session, now=now)
+                outcomes[completion.status] += 1
+                continue
+            delay = 25.0
+            if plan["away"] and plan["answered"] == 1:
+                plan["away"] = False
+                delay += 2 * study.reservation_timeout  # leaves with the item on screen
+            counter += 1
+            heapq.heappush(events, (t + delay, counter, who, ("answer", current.item_id)))
+        else:
+            _, item_id = action
+            durations = {"left": 1.0, "right": 1.0}
+            try:
+                services.response_record(
+                    session=session,
+                    item=item_id,
+                    answer=str(rng.choice(["left", "right", "none"])),
+                    response_ms=25_000,
+                    played=durations,
+                    now=now,
+                )
+                plan["answered"] += 1
+            except Conflict as lost:
+                assert lost.code == "reservation_expired", lost.message
+                outcomes["place_lost"] += 1
+            counter += 1
+            heapq.heappush(events, (t + 0.5, counter, who, "next"))
+    return outcomes
+
+
+def test_sixty_participants_with_drop_outs_fill_every_item_exactly_and_balance_the_order(clip_library, media_root):
+    systems = ["base", "decomp", "full"]
+    add_stimuli(clip_library, systems=systems, sentences=["s1", "s2"], emotions=["happy", "sad"], seconds=1.0)
+    study = create_study(
+        kind="preference",
+        systems=systems,
+        sentences=["s1", "s2"],
+        emotions=["happy", "sad"],
+        ratings_per_item=6,
+        items_per_participant=4,
+        reservation_timeout=300,
+    )
+    outcomes = simulate(study, 60, np.random.default_rng(5))
+    # The run had drop-outs and returners whose places had gone, and it filled up.
+    assert outcomes["dropped"] >= 5, outcomes
+    assert outcomes["completed"] >= 18, outcomes
+    assert outcomes["place_lost"] >= 1 and outcomes["study_full"] >= 1, outcomes
+    items = list(study.items.filter(role=Item.Role.TEST))
+    assert len(items) == 12
+    for item in items:
+        complete = Assignment.objects.filter(item=item, answered__isnull=False, withdrawn=False)
+        assert complete.count() == item.target_ratings == 6, (item, complete.count())
+        swapped = complete.filter(swapped=True).count()
+        assert abs(swapped - (complete.count() - swapped)) <= 1, (item, swapped)
+    # Each pair of systems, over its items, is shown equally often in each order (within one per item).
+    by_pair = Counter()
+    for a in Assignment.objects.filter(item__study=study, answered__isnull=False, withdrawn=False).select_related(
+        "item__first__system", "item__second__system"
+    ):
+        by_pair[(a.item.first.system.slug, a.item.second.system.slug, a.swapped)] += 1
+    for first, second in [("base", "decomp"), ("base", "full"), ("decomp", "full")]:
+        assert abs(by_pair[(first, second, True)] - by_pair[(first, second, False)]) <= 4
+
+
+def test_new_participants_get_the_least_filled_items(clip_library, media_root):
+    add_stimuli(clip_library, systems=["full"], sentences=["a", "b", "c", "d"], emotions=["sad"])
+    study = create_study(
+        kind="realism",
+        systems=["full"],
+        sentences=["a", "b", "c", "d"],
+        emotions=["sad"],
+        ratings_per_item=3,
+        items_per_participant=2,
+    )
+    first = services.session_start(study=study, participant_id="one", consent=True, now=T0, seed=1).session
+    second = services.session_start(study=study, participant_id="two", consent=True, now=T0, seed=2).session
+    items_one = set(first.assignments.values_list("item_id", flat=True))
+    items_two = set(second.assignments.values_list("item_id", flat=True))
+    # The first participant's reservations count: the second gets the two untouched items.
+    assert items_one.isdisjoint(items_two) and len(items_one | items_two) == 4
+
+
+def test_reservations_expire_and_places_return(clip_library, media_root):
+    add_stimuli(clip_library, systems=["full"], sentences=["a"], emotions=["sad"])
+    study = create_study(
+        kind="realism",
+        systems=["full"],
+        sentences=["a"],
+        emotions=["sad"],
+        ratings_per_item=1,
+        items_per_participant=1,
+        reservation_timeout=60,
+    )
+    services.session_start(study=study, participant_id="holder", consent=True, now=T0)
+    with pytest.raises(Conflict) as full:
+        services.session_start(study=study, participant_id="early", consent=True, now=T0 + dt.timedelta(seconds=30))
+    assert full.value.code == "study_full"
+    late = services.session_start(
+        study=study, participant_id="late", consent=True, now=T0 + dt.timedelta(seconds=61)
+    ).session
+    assert late.assignments.count() == 1
+
+
+def test_the_order_is_reproducible_from_the_recorded_seed(clip_library, media_root):
+    add_stimuli(clip_library, systems=["full"], sentences=list("abcdef"), emotions=["sad"])
+    spec = {
+        "kind": "realism",
+        "systems": ["full"],
+        "sentences": list("abcdef"),
+        "emotions": ["sad"],
+        "items_per_participant": 6,
+    }
+    orders = []
+    for slug in ("order-1", "order-2"):
+        study = create_study(slug=slug, **spec)
+        session = services.session_start(study=study, participant_id="same", consent=True, now=T0, seed=99).session
+        orders.append([a.item.sentence.key for a in session.assignments.order_by("position")])
+    assert orders[0] == orders[1] and sorted(orders[0]) == list("abcdef") and orders[0] != list("abcdef")
