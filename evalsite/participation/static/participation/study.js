@@ -11,6 +11,7 @@
   let participant = config.participant;
   let token = null;
   let current = null; // {item, shownAt, played: {slot: seconds}, ended: Set}
+  let welcomeBack = false;
   const preloaded = new Map();
 
   function show(id) {
@@ -81,7 +82,7 @@
     }
     localStorage.setItem(storageKey(participant), token);
     if (result.data.resumed) {
-      status("Welcome back: you are continuing where you left off.");
+      welcomeBack = true;
       next();
     } else {
       show("instructions");
@@ -159,6 +160,7 @@
 
   function render(item) {
     current = { item, shownAt: performance.now(), played: {}, ended: new Set() };
+    $("task").dataset.item = String(item.id);
     $("practice-badge").hidden = !item.practice;
     $("prompt").textContent = item.prompt;
     const stimuli = $("stimuli");
@@ -180,7 +182,9 @@
       }),
     );
     show("task");
-    status("Play the clip" + (item.stimuli.length > 1 ? "s" : "") + " to the end to unlock the answers.");
+    const hint = "Play the clip" + (item.stimuli.length > 1 ? "s" : "") + " to the end to unlock the answers.";
+    status((welcomeBack ? "Welcome back: you are continuing where you left off. " : "") + hint);
+    welcomeBack = false;
   }
 
   async function next() {
