@@ -78,6 +78,8 @@ INSTALLED_APPS = [
     "django.contrib.messages",
     "whitenoise.runserver_nostatic",
     "django.contrib.staticfiles",
+    "django_tasks",
+    "django_tasks_db",
     "evalsite.core",
     "evalsite.studies",
     "evalsite.participation",
@@ -94,6 +96,10 @@ MIDDLEWARE = [
     "django.middleware.clickjacking.XFrameOptionsMiddleware",
     "evalsite.core.middleware.ApiErrorMiddleware",
 ]
+
+# Background jobs (stimulus synthesis) are rows in the database; `manage.py db_worker` runs them
+# (make demo and make serve start one).
+TASKS = {"default": {"BACKEND": "django_tasks_db.DatabaseBackend"}}
 
 ROOT_URLCONF = "evalsite.urls"
 WSGI_APPLICATION = "evalsite.wsgi.application"

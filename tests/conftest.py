@@ -25,3 +25,30 @@ def media_root(settings, tmp_path):
     """Each test stores its stimuli in a directory of its own."""
     settings.MEDIA_ROOT = tmp_path / "media"
     return settings.MEDIA_ROOT
+
+
+# The small corpus and voice serve the synthesis tests and the site's synthesis jobs alike.
+
+
+@pytest.fixture(scope="session")
+def small_corpus(tmp_path_factory):
+    """A 6 emotions x 3 sentences corpus at 160 px, recorded once per test session."""
+    from synthesis.actor.corpus import record_corpus
+
+    out = tmp_path_factory.mktemp("corpora") / "small"
+    corpus = record_corpus(out, sentences_per_emotion=3, seed=7, size=160, fps=25, test_fraction=0.34)
+    return out, corpus
+
+
+@pytest.fixture(scope="session")
+def small_voice(small_corpus, tmp_path_factory):
+    """A voice trained on the small corpus with a regions AAM."""
+    from synthesis.aam import AAM, TrainingSet, save_model
+    from synthesis.corpus import Corpus
+    from synthesis.voice import train_voice
+
+    root = tmp_path_factory.mktemp("voices")
+    aam = AAM("regions").fit(TrainingSet.from_corpus(Corpus.open(small_corpus[0]), 30))
+    save_model(aam, root / "regions.npz")
+    train_voice(small_corpus[0], root / "regions.npz", root / "voice")
+    return root / "voice"

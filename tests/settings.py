@@ -8,3 +8,6 @@ from evalsite.settings import *  # noqa: F403
 
 # The manifest needs collectstatic; the test servers find static files through the finders.
 STORAGES = {**STORAGES, "staticfiles": {"BACKEND": "django.contrib.staticfiles.storage.StaticFilesStorage"}}  # noqa: F405
+
+# Jobs run inline in tests; one test runs the real database worker in a child process.
+TASKS = {"default": {"BACKEND": "django_tasks.backends.immediate.ImmediateBackend"}}

@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
+from django import forms
 from django.contrib import admin
 from django.db.models import Count, Q
 from django.urls import reverse
 from django.utils.html import format_html
 
-from evalsite.studies.models import Item, Sentence, Stimulus, Study, System
+from evalsite.studies.models import Item, Sentence, Stimulus, Study, SynthesisJob, System
 
 
 @admin.register(System)
@@ -28,6 +29,67 @@ class SystemAdmin(admin.ModelAdmin):
 class SentenceAdmin(admin.ModelAdmin):
     list_display = ["key", "text"]
     search_fields = ["key", "text"]
+    actions = ["synthesize"]
+
+    @admin.action(description="Synthesize stimuli: every synthesizer system, six emotions, video + audio")
+    def synthesize(self, request, queryset):
+        from evalsite.studies.jobs import synthesis_job_create
+
+        systems = System.objects.filter(source=System.Source.SYNTHESIZER)
+        if not systems:
+            self.message_user(request, "There is no synthesizer system; add one first.", level="error")
+            return
+        from synthesis import EMOTIONS
+
+        jobs = [
+            synthesis_job_create(system=system, sentences=list(queryset), emotions=list(EMOTIONS), modalities=["av"])
+            for system in systems
+        ]
+        self.message_user(request, f"Queued {len(jobs)} synthesis job(s); their progress is under Synthesis jobs.")
+
+
+class SynthesisJobForm(forms.ModelForm):
+    class Meta:
+        model = SynthesisJob
+        fields = ["system", "sentences", "emotions", "modalities", "size"]
+
+    def clean(self):
+        from evalsite.studies.jobs import validate_job
+
+        data = super().clean()
+        try:
+            validate_job(data.get("emotions") or [], data.get("modalities") or [], data.get("size") or 0)
+        except ValueError as error:
+            raise forms.ValidationError(str(error)) from None
+        return data
+
+
+@admin.register(SynthesisJob)
+class SynthesisJobAdmin(admin.ModelAdmin):
+    form = SynthesisJobForm
+    list_display = ["pk", "system", "status", "progress", "created", "finished", "message"]
+    list_filter = ["status", "system"]
+    filter_horizontal = ["sentences"]
+    readonly_fields = ["status", "total", "done", "message", "created", "finished", "progress"]
+
+    @admin.display(description="progress")
+    def progress(self, obj):
+        percent = round(100 * obj.done / obj.total) if obj.total else 0
+        return format_html('<progress value="{}" max="100"></progress> {} / {}', percent, obj.done, obj.total)
+
+    def save_related(self, request, form, formsets, change):
+        """A job added here is queued like one from the command or the sentence action."""
+        super().save_related(request, form, formsets, change)
+        if change:
+            return
+        from django.db import transaction
+
+        from evalsite.studies.jobs import run_synthesis_job
+
+        job = form.instance
+        job.total = job.sentences.count() * len(job.emotions) * len(job.modalities)
+        job.save(update_fields=["total"])
+        transaction.on_commit(lambda: run_synthesis_job.enqueue(job.pk))
 
 
 @admin.register(Stimulus)

@@ -186,3 +186,36 @@ class Item(models.Model):
     @property
     def is_attention_check(self) -> bool:
         return self.role in (self.Role.GOLD, self.Role.TRAP)
+
+
+class SynthesisJob(models.Model):
+    """Stimuli to render with the embedded synthesizer, run by the background worker.
+
+    The worker updates ``done`` as it goes, so the admin shows the job's progress.
+    """
+
+    class Status(models.TextChoices):
+        QUEUED = "queued", "queued"
+        RUNNING = "running", "running"
+        DONE = "done", "done"
+        FAILED = "failed", "failed"
+
+    system = models.ForeignKey(System, on_delete=models.PROTECT, limit_choices_to={"source": System.Source.SYNTHESIZER})
+    sentences = models.ManyToManyField(Sentence)
+    emotions = models.JSONField(
+        default=list, help_text='Emotion names, e.g. ["happy", "sad"], or weights {"happy": 0.5, "sad": 0.5}.'
+    )
+    modalities = models.JSONField(default=list, help_text='Any of "av", "video", "audio".')
+    size = models.PositiveIntegerField(default=256, help_text="Frame size in pixels.")
+    status = models.CharField(max_length=10, choices=Status.choices, default=Status.QUEUED)
+    total = models.PositiveIntegerField(default=0)
+    done = models.PositiveIntegerField(default=0)
+    message = models.TextField(blank=True)
+    created = models.DateTimeField(auto_now_add=True)
+    finished = models.DateTimeField(null=True, blank=True)
+
+    class Meta:
+        ordering = ["-created"]
+
+    def __str__(self) -> str:
+        return f"synthesis job {self.pk} ({self.system.slug})"

@@ -1,0 +1,159 @@
+"""Background synthesis of stimuli: a declared task, run by django-tasks' database worker."""
+
+from __future__ import annotations
+
+import tempfile
+from pathlib import Path
+
+from django.db import transaction
+from django.utils import timezone
+from django_tasks import task
+
+from evalsite.studies.models import Sentence, Stimulus, SynthesisJob, System
+from evalsite.studies.services import stimulus_create
+from synthesis import EMOTIONS
+
+SUFFIX = {"av": ".mp4", "video": ".mp4", "audio": ".m4a"}
+
+
+def validate_job(emotions, modalities, size) -> None:
+    for emotion in emotions:
+        if emotion not in EMOTIONS:
+            raise ValueError(f"emotion {emotion!r} is not one of {', '.join(EMOTIONS)}")
+    for modality in modalities:
+        if modality not in SUFFIX:
+            raise ValueError(f"modality {modality!r} is not one of av, video, audio")
+    if not emotions or not modalities:
+        raise ValueError("give at least one emotion and one modality")
+    if not 32 <= size <= 1024 or size % 2:
+        raise ValueError(f"size {size} must be an even number of pixels between 32 and 1024")
+
+
+def synthesis_job_create(
+    *,
+    system: System,
+    sentences: list[Sentence],
+    emotions: list[str],
+    modalities: list[str],
+    size: int = 256,
+    enqueue: bool = True,
+) -> SynthesisJob:
+    """Record a job and queue it for the worker once the transaction commits (``enqueue=False``:
+    the caller runs it itself)."""
+    if system.source != System.Source.SYNTHESIZER:
+        raise ValueError(f"system {system.slug!r} is not a synthesizer system")
+    if not sentences:
+        raise ValueError("give at least one sentence")
+    validate_job(emotions, modalities, size)
+    with transaction.atomic():
+        job = SynthesisJob.objects.create(
+            system=system, emotions=list(emotions), modalities=list(modalities), size=size,
+            total=len(sentences) * len(emotions) * len(modalities),
+        )  # fmt: skip
+        job.sentences.set(sentences)
+        if enqueue:
+            transaction.on_commit(lambda: run_synthesis_job.enqueue(job.pk))
+    return job
+
+
+def voice_for(system: System):
+    """The system's voice directory, or the embedded default voice (built on first use)."""
+    if system.voice:
+        return Path(system.voice)
+    from synthesis.defaults import ensure_default_voice
+
+    return ensure_default_voice(show_progress=False)
+
+
+def synthesis_job_run(job: SynthesisJob, progress=None) -> SynthesisJob:
+    """Render every (sentence, emotion, modality) of the job that has no stimulus yet."""
+    from synthesis.output import write_synthesis
+    from synthesis.voice import Synthesizer
+
+    job.status, job.done, job.message = SynthesisJob.Status.RUNNING, 0, ""
+    job.save(update_fields=["status", "done", "message"])
+    try:
+        synthesizer = Synthesizer(voice_for(job.system))
+        with tempfile.TemporaryDirectory() as scratch:
+            for sentence in job.sentences.order_by("key"):
+                for emotion in job.emotions:
+                    result = None
+                    for modality in job.modalities:
+                        exists = Stimulus.objects.filter(
+                            system=job.system,
+                            sentence=sentence,
+                            emotion=emotion,
+                            modality=modality,
+                            role=Stimulus.Role.TEST,
+                        ).exists()
+                        if not exists:
+                            if result is None:
+                                result = synthesizer.synthesize(sentence.text, {emotion: 1.0}, size=job.size)
+                            path = Path(scratch) / f"clip{SUFFIX[modality]}"
+                            write_synthesis(result, path, modality)
+                            stimulus_create(
+                                path=path, system=job.system, sentence=sentence, emotion=emotion, modality=modality
+                            )
+                        job.done += 1
+                        job.save(update_fields=["done"])
+                        if progress is not None:
+                            progress.update(1)
+        job.status = SynthesisJob.Status.DONE
+    except Exception as error:  # the job records why it stopped; the worker carries on
+        job.status, job.message = SynthesisJob.Status.FAILED, f"{type(error).__name__}: {error}"
+    job.finished = timezone.now()
+    job.save(update_fields=["status", "message", "finished"])
+    return job
+
+
+CARRIER_TEXT = "Please look at the screen now, and listen to this short sentence until it ends."
+
+
+def trap_card_lines(answer: str) -> tuple[list[str], str]:
+    """What a trapping card shows, and what an audio-only card says, for a canonical ``answer``
+    (preference traps use "first": the card sits in the video to choose)."""
+    if answer == "first":
+        return ["Attention check:", "choose THIS video"], "This is an attention check. Choose this recording."
+    shown = answer.capitalize() if answer in EMOTIONS else answer
+    return ["Attention check:", f"please answer {shown}"], f"This is an attention check. Please answer {shown}."
+
+
+def trap_stimuli_create(*, answers: list[str], modalities: list[str], size: int = 256, voice=None) -> list[Stimulus]:
+    """Trapping-card stimuli (system "attention-cards") for each answer and modality."""
+    from synthesis.cards import with_card
+    from synthesis.output import write_synthesis
+    from synthesis.voice import Synthesizer
+
+    validate_job(["neutral"], modalities, size)
+    system, _ = System.objects.get_or_create(
+        slug="attention-cards", defaults={"name": "Attention-check cards", "source": System.Source.SYNTHESIZER}
+    )
+    synthesizer = Synthesizer(voice or voice_for(system))
+    carrier = synthesizer.synthesize(CARRIER_TEXT, {"neutral": 1.0}, size=size)
+    out = []
+    with tempfile.TemporaryDirectory() as scratch:
+        for answer in answers:
+            lines, spoken = trap_card_lines(answer)
+            for modality in modalities:
+                path = Path(scratch) / f"trap{SUFFIX[modality]}"
+                if modality == "audio":
+                    write_synthesis(synthesizer.synthesize(spoken, {"neutral": 1.0}, size=size), path, "audio")
+                else:
+                    write_synthesis(with_card(carrier, lines), path, modality)
+                out.append(
+                    stimulus_create(
+                        path=path,
+                        system=system,
+                        sentence=None,
+                        modality=modality,
+                        role=Stimulus.Role.TRAP,
+                        trap_answer=answer,
+                    )
+                )
+    return out
+
+
+@task()
+def run_synthesis_job(job_id: int) -> str:
+    job = synthesis_job_run(SynthesisJob.objects.get(pk=job_id))
+    return job.status
