@@ -33,12 +33,12 @@ demo: $(VENV)/.lock-runtime $(DEMO_CORPUS)/corpus.json
 	@echo "default actor corpus: $(DEMO_CORPUS) (contact sheet: $(DEMO_CORPUS)/preview.png)"
 	$(DEMO_ENV) $(BIN)/python manage.py demo_setup --base-url http://$(HOST):$(PORT)
 	$(DEMO_ENV) $(BIN)/python manage.py collectstatic --noinput --verbosity 0
-	$(DEMO_ENV) $(BIN)/gunicorn evalsite.wsgi --bind $(HOST):$(PORT) --workers 2 --access-logfile - --log-level warning
+	$(DEMO_ENV) BIN=$(BIN) scripts/serve-with-worker --bind $(HOST):$(PORT) --workers 2 --access-logfile - --log-level warning
 
 serve: $(VENV)/.lock-runtime
 	$(BIN)/python manage.py migrate --noinput
 	$(BIN)/python manage.py collectstatic --noinput --verbosity 0
-	$(BIN)/gunicorn evalsite.wsgi --bind $(HOST):$(PORT) --workers $${WEB_CONCURRENCY:-3} --access-logfile -
+	BIN=$(BIN) scripts/serve-with-worker --bind $(HOST):$(PORT) --workers $${WEB_CONCURRENCY:-3} --access-logfile -
 
 test: $(VENV)/.lock-test
 	@bash scripts/ensure-chromium

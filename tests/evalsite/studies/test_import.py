@@ -1,0 +1,101 @@
+"""Importing other systems' files from a manifest, rescaled to a common face height."""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+import pytest
+
+from evalsite.studies.importing import face_height, read_manifest, stimuli_import
+from evalsite.studies.models import Stimulus
+from synthesis.media import VideoWriter, write_wav
+from tests.evalsite.factories import make_clip
+from tests.evalsite.helpers import ROOT, manage
+
+pytestmark = pytest.mark.django_db
+
+
+@pytest.fixture(scope="module")
+def face_video(tmp_path_factory):
+    """A 1-s clip of the (public-domain) astronaut photograph."""
+    image = cv2.cvtColor(cv2.imread(str(ROOT / "fixtures" / "identity" / "astronaut.png")), cv2.COLOR_BGR2RGB)
+    frame = np.ascontiguousarray(cv2.resize(image[:360, 40:400], (360, 360)))
+    out = tmp_path_factory.mktemp("faces") / "astronaut.mp4"
+    wav = out.with_suffix(".wav")
+    write_wav(wav, np.zeros(16000, np.int16), 16000)
+    with VideoWriter(out, (360, 360), 25, wav) as writer:
+        for _ in range(25):
+            writer.write(frame)
+    return out
+
+
+def manifest(tmp_path, rows):
+    path = tmp_path / "manifest.csv"
+    path.write_text("file,system,sentence,text,emotion,modality\n" + "\n".join(rows) + "\n")
+    return path
+
+
+def test_videos_are_scaled_to_the_face_height(face_video, tmp_path, media_root):
+    original = face_height(face_video)
+    assert original is not None and original > 60
+    (tmp_path / "clip.mp4").write_bytes(face_video.read_bytes())
+    rows = read_manifest(manifest(tmp_path, ["clip.mp4,other-group,s1,The first sentence.,happy,av"]))
+    [stimulus] = stimuli_import(rows=rows, face_px=150)
+    scaled = face_height(stimulus.file.path)
+    assert scaled == pytest.approx(150, rel=0.12)
+    assert stimulus.width == stimulus.height and abs(stimulus.width - 360 * 150 / original) <= 2
+    assert stimulus.system.slug == "other-group" and stimulus.sentence.text == "The first sentence."
+
+
+def test_every_bad_row_is_named_and_nothing_is_imported(tmp_path, media_root, clip_library):
+    (tmp_path / "ok.mp4").write_bytes(clip_library.clip("av", 0.2).read_bytes())
+    rows = [
+        "ok.mp4,sys,s1,Text.,happy,av",
+        "missing.mp4,sys,s2,Text.,happy,av",
+        "ok.mp4,sys,s3,Text.,joy,av",
+        "ok.mp4,sys,s4,,sad,stereo",
+    ]
+    with pytest.raises(ValueError) as error:
+        read_manifest(manifest(tmp_path, rows))
+    text = str(error.value)
+    for fragment in [
+        "line 3: no file 'missing.mp4'",
+        "line 4: emotion 'joy'",
+        "line 5: modality 'stereo'",
+        "line 5: sentence 's4' is new",
+    ]:
+        assert fragment in text
+    assert Stimulus.objects.count() == 0
+
+
+def test_a_failure_part_way_rolls_back_rows_and_files(tmp_path, media_root, clip_library):
+    (tmp_path / "ok.mp4").write_bytes(clip_library.clip("av", 0.2).read_bytes())
+    # Declared "av" but silent: refused when probed, after the first row's file was copied.
+    make_clip(tmp_path / "silent.mp4", 0.2, audio=False)
+    rows = read_manifest(manifest(tmp_path, ["ok.mp4,sys,s1,Text.,happy,av", "silent.mp4,sys,s2,Text.,happy,av"]))
+    with pytest.raises(ValueError, match=r"line 3: .*no audio stream"):
+        stimuli_import(rows=rows)
+    assert Stimulus.objects.count() == 0
+    assert not list((media_root / "stimuli").glob("*.mp4"))
+
+
+def test_no_face_no_scaling(tmp_path, media_root, clip_library):
+    (tmp_path / "square.mp4").write_bytes(clip_library.clip("av", 0.2).read_bytes())
+    rows = read_manifest(manifest(tmp_path, ["square.mp4,sys,s1,Text.,happy,av"]))
+    with pytest.raises(ValueError, match=r"no face found in square\.mp4"):
+        stimuli_import(rows=rows, face_px=200)
+
+
+def test_import_command(tmp_path, clip_library):
+    (tmp_path / "a.wav").write_bytes(clip_library.clip("audio", 0.2).read_bytes())
+    path = manifest(tmp_path, ["a.wav,published,s1,A sentence.,sad,audio"])
+    env = {
+        "DATABASE_URL": f"sqlite:///{tmp_path / 'db.sqlite3'}",
+        "DJANGO_MEDIA_ROOT": str(tmp_path / "media"),
+        "DJANGO_SECRET_KEY": "k" * 50,
+    }
+    assert manage("migrate", env=env).returncode == 0
+    result = manage("import_stimuli", str(path), env=env)
+    assert result.returncode == 0 and "imported 1 stimuli" in result.stdout, result.stderr
+    bad = manage("import_stimuli", str(tmp_path / "nope.csv"), env=env)
+    assert bad.returncode == 2 and "cannot read" in bad.stderr and "Traceback" not in bad.stderr
