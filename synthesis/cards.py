@@ -1,12 +1,14 @@
-"""Trapping cards: attention checks inside a clip, in the manner of ITU-T P.910's crowd method.
+"""Attention-check material: trapping cards and deliberately broken clips.
 
-A synthesized sentence plays, and part-way through a card replaces the face for a while, saying
-which answer to give. In audio-only clips the card is spoken instead.
+Trapping cards follow ITU-T P.910's crowd method: a synthesized sentence plays, and part-way
+through a card replaces the face for a while, saying which answer to give (in audio-only clips the
+card is spoken instead). Broken clips are gold items' obvious losers: the face is exaggerated far
+outside the model's range and runs backwards against the speech.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import cv2
 import numpy as np
@@ -61,3 +63,22 @@ def with_card(result, lines: list[str], *, seconds: float = 2.0) -> CardedSynthe
         )
     start = (result.n_frames - n_shown) // 2
     return CardedSynthesis(result, card_frame(lines, result.size), start, n_shown)
+
+
+def broken(result, *, gain: float = 3.0, rng: np.random.Generator | None = None):
+    """``result`` made unmistakably wrong: every non-pose parameter times ``gain`` plus jitter, and
+    the frames in reverse order, so that the lips no longer follow the speech.
+
+    Parameters
+    ----------
+    result : voice.Synthesis
+    gain : float
+        Exaggeration of the deformation parameters (1 keeps them).
+    """
+    rng = rng if rng is not None else np.random.default_rng(0)
+    params = np.array(result.params, float)
+    n_pose = getattr(result.aam, "n_pose", 0)
+    deformation = params[:, n_pose:]
+    spread = deformation.std(axis=0, keepdims=True) + 1e-9
+    params[:, n_pose:] = gain * deformation + rng.normal(0.0, 1.0, deformation.shape) * spread
+    return replace(result, params=params[::-1].copy())

@@ -47,9 +47,12 @@ def synthesis_job_create(
     validate_job(emotions, modalities, size)
     with transaction.atomic():
         job = SynthesisJob.objects.create(
-            system=system, emotions=list(emotions), modalities=list(modalities), size=size,
+            system=system,
+            emotions=list(emotions),
+            modalities=list(modalities),
+            size=size,
             total=len(sentences) * len(emotions) * len(modalities),
-        )  # fmt: skip
+        )
         job.sentences.set(sentences)
         if enqueue:
             transaction.on_commit(lambda: run_synthesis_job.enqueue(job.pk))
@@ -150,6 +153,41 @@ def trap_stimuli_create(*, answers: list[str], modalities: list[str], size: int 
                         trap_answer=answer,
                     )
                 )
+    return out
+
+
+def broken_stimuli_create(
+    *, sentences: list[Sentence], emotions: list[str], modalities: list[str], size: int = 256, voice=None
+) -> list[Stimulus]:
+    """Deliberately broken clips (system "broken-clips", role "broken") for gold items: a gold
+    pair of original footage against one of these has an obvious right answer."""
+    from synthesis.cards import broken
+    from synthesis.output import write_synthesis
+    from synthesis.voice import Synthesizer
+
+    validate_job(emotions, modalities, size)
+    system, _ = System.objects.get_or_create(
+        slug="broken-clips", defaults={"name": "Deliberately broken clips", "source": System.Source.SYNTHESIZER}
+    )
+    synthesizer = Synthesizer(voice or voice_for(system))
+    out = []
+    with tempfile.TemporaryDirectory() as scratch:
+        for sentence in sentences:
+            for emotion in emotions:
+                result = broken(synthesizer.synthesize(sentence.text, {emotion: 1.0}, size=size))
+                for modality in modalities:
+                    path = Path(scratch) / f"broken{SUFFIX[modality]}"
+                    write_synthesis(result, path, modality)
+                    out.append(
+                        stimulus_create(
+                            path=path,
+                            system=system,
+                            sentence=sentence,
+                            emotion=emotion,
+                            modality=modality,
+                            role=Stimulus.Role.BROKEN,
+                        )
+                    )
     return out
 
 

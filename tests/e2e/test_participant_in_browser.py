@@ -108,7 +108,9 @@ def test_realism_with_keyboard_and_generic_redirect(page, live_server, clip_libr
         )
         if i == 0:
             page.screenshot(path=str(screenshot_dir / "task-realism.png"), full_page=True)
-        page.keyboard.press("4")
+            page.locator("#choices button[data-value='4']").click()
+        else:
+            page.keyboard.press("4")
     page.wait_for_selector("#done:not([hidden])")
     assert page.locator("#completion-code").inner_text() == "C-DONE"
     page.wait_for_url(f"{live_server.url}/healthz?code=C-DONE", timeout=10000)

@@ -141,3 +141,26 @@ def test_synthesize_stimuli_refuses_bad_input_with_one_line(tmp_path):
     assert result.returncode == 2 and "emotion 'joy'" in result.stderr
     check = manage("shell", "-c", "from evalsite.studies.models import System; print(System.objects.count())", env=env)
     assert check.stdout.strip().splitlines()[-1] == "0"
+
+
+def test_broken_clips_are_far_from_the_real_ones(small_voice, media_root):
+    from evalsite.studies.jobs import broken_stimuli_create
+    from synthesis.cards import broken
+    from synthesis.voice import Synthesizer
+
+    sentence = Sentence.objects.create(key="g1", text="Five brave violinists played for the festival.")
+    [stimulus] = broken_stimuli_create(
+        sentences=[sentence], emotions=["neutral"], modalities=["video"], size=96, voice=small_voice
+    )
+    assert stimulus.role == Stimulus.Role.BROKEN and stimulus.system.slug == "broken-clips"
+    real = Synthesizer(small_voice).synthesize(sentence.text, {"neutral": 1.0}, size=96)
+    wrong = broken(real)
+    assert wrong.n_frames == real.n_frames
+    lips = lambda s: s.landmarks()  # noqa: E731
+    # The broken face moves several times as far from the mean as the real one does.
+    real_spread = np.abs(lips(real) - lips(real).mean(axis=0)).mean()
+    wrong_spread = np.abs(lips(wrong) - lips(real).mean(axis=0)).mean()
+    assert wrong_spread > 2.5 * real_spread
+    # and its first frame is the real clip's last, exaggerated: the speech runs against the face.
+    n_pose = real.aam.n_pose
+    assert np.allclose(wrong.params[0, :n_pose], real.params[-1, :n_pose])

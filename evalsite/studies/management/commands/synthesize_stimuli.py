@@ -9,6 +9,7 @@ from django.db import transaction
 from tqdm import tqdm
 
 from evalsite.studies.jobs import (
+    broken_stimuli_create,
     synthesis_job_create,
     synthesis_job_run,
     trap_stimuli_create,
@@ -53,6 +54,11 @@ class Command(BaseCommand):
             metavar="ANSWER",
             help="Also make trapping-card clips asking for these answers ('first' for preference), now.",
         )
+        parser.add_argument(
+            "--broken",
+            action="store_true",
+            help="Make deliberately broken clips of the sentences (for gold items), now, instead of a job.",
+        )
 
     def handle(self, *args, **o):
         try:
@@ -78,11 +84,15 @@ class Command(BaseCommand):
                 sentences = list(Sentence.objects.filter(key__in=o["keys"]))
                 sentences += [sentence_get_or_create(key=key, text=text) for key, text in rows]
                 job = None
-                if sentences:
+                if sentences and not o["broken"]:
                     job = synthesis_job_create(
-                        system=system, sentences=sentences, emotions=o["emotions"], modalities=o["modalities"],
-                        size=o["size"], enqueue=not o["wait"],
-                    )  # fmt: skip
+                        system=system,
+                        sentences=sentences,
+                        emotions=o["emotions"],
+                        modalities=o["modalities"],
+                        size=o["size"],
+                        enqueue=not o["wait"],
+                    )
         except ValueError as error:
             raise CommandError(str(error), returncode=2) from None
         if o["traps"]:
@@ -90,6 +100,15 @@ class Command(BaseCommand):
                 answers=o["traps"], modalities=o["modalities"], size=o["size"], voice=voice_for(system)
             )
             self.stdout.write(f"made {len(traps)} trapping-card stimuli (system 'attention-cards')")
+        if o["broken"]:
+            made = broken_stimuli_create(
+                sentences=sentences,
+                emotions=o["emotions"],
+                modalities=o["modalities"],
+                size=o["size"],
+                voice=voice_for(system),
+            )
+            self.stdout.write(f"made {len(made)} broken clips (system 'broken-clips')")
         if job is None:
             return
         if not o["wait"]:
