@@ -83,6 +83,7 @@ INSTALLED_APPS = [
     "evalsite.core",
     "evalsite.studies",
     "evalsite.participation",
+    "evalsite.analysis",
 ]
 
 MIDDLEWARE = [

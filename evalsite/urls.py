@@ -14,5 +14,6 @@ urlpatterns = [
     path("admin/", admin.site.urls),
     path("api/v1/", include("evalsite.participation.urls")),
     path("s/<slug:slug>/", participation_views.study_page, name="study-page"),
+    path("studies/", include("evalsite.analysis.urls")),
     path("media/s/<str:public_id>", media.stimulus_media, name="stimulus-media"),
 ]

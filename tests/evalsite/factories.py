@@ -103,3 +103,76 @@ def create_study(**spec):
     spec.setdefault("slug", f"study-{next(_serial)}")
     spec.setdefault("codes", CODES)
     return study_create(plan=plan_study(spec))
+
+
+def bare_stimuli(*, systems, sentences, emotions, modalities=("av",)) -> None:
+    """Stimulus rows without files, for analysis tests that never play anything."""
+    stimuli = []
+    for slug in systems:
+        system, _ = System.objects.get_or_create(slug=slug, defaults={"name": slug})
+        for key in sentences:
+            sentence, _ = Sentence.objects.get_or_create(key=key, defaults={"text": f"Sentence {key}."})
+            for emotion in emotions:
+                for modality in modalities:
+                    stimuli.append(
+                        Stimulus(
+                            system=system,
+                            sentence=sentence,
+                            emotion=emotion,
+                            modality=modality,
+                            duration=2.0,
+                            checksum="0" * 64,
+                            file=f"stimuli/none-{slug}-{key}-{emotion}-{modality}.mp4",
+                        )
+                    )
+    Stimulus.objects.bulk_create(stimuli)
+
+
+def record_answers(study, answers_by_item: dict, *, status="completed", seed: int = 0, prefix: str = "r") -> None:
+    """Store canonical answers as responses: the k-th answer of every item comes from rater k.
+
+    For preference items the screen order alternates between raters, and the on-screen answer is
+    derived from the canonical one, as the participant API would have stored it.
+    """
+    import datetime as dt
+
+    from evalsite.participation.models import Assignment, Response, Session
+
+    now = dt.datetime(2026, 12, 1, tzinfo=dt.UTC)
+    n_raters = max(len(v) for v in answers_by_item.values())
+    sessions = Session.objects.bulk_create(
+        Session(study=study, participant_id=f"{prefix}{k}", seed=seed + k, status=status, started=now, last_seen=now)
+        for k in range(n_raters)
+    )
+    assignments, canonical = [], []
+    positions = [0] * n_raters
+    for item_id, answers in answers_by_item.items():
+        for k, answer in enumerate(answers):
+            assignments.append(
+                Assignment(
+                    session=sessions[k],
+                    item_id=item_id,
+                    position=positions[k],
+                    swapped=bool(k % 2),
+                    served=now,
+                    answered=now,
+                )
+            )
+            positions[k] += 1
+            canonical.append(answer)
+    assignments = Assignment.objects.bulk_create(assignments, batch_size=2000)
+    screen = {"first": ("left", "right"), "second": ("right", "left")}
+    Response.objects.bulk_create(
+        (
+            Response(
+                assignment=a,
+                answer=screen[c][int(a.swapped)] if c in screen else c,
+                canonical=c,
+                response_ms=3000,
+                played={},
+                created=now,
+            )
+            for a, c in zip(assignments, canonical, strict=True)
+        ),
+        batch_size=2000,
+    )

@@ -1,0 +1,54 @@
+"""manage.py export_results SLUG [--format json|csv] [--responses] -o FILE"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from pathlib import Path
+
+from django.core.management.base import BaseCommand, CommandError
+
+from evalsite.analysis.results import responses_csv, responses_json, results_build, results_csv
+from evalsite.analysis.stats import CI_METHODS
+from evalsite.analysis.table import Filters
+from evalsite.studies.models import Study
+
+
+class Command(BaseCommand):
+    help = "Write a study's results (or, with --responses, its raw responses) as JSON or CSV."
+
+    def add_arguments(self, parser):
+        parser.add_argument("slug")
+        parser.add_argument("--format", choices=["json", "csv"], default="json")
+        parser.add_argument("--responses", action="store_true", help="One row per response instead of the analysis.")
+        parser.add_argument("--include-failed-attention", action="store_true")
+        parser.add_argument("--ci", choices=list(CI_METHODS), default="wilson")
+        parser.add_argument("-o", "--output", type=Path, required=True)
+
+    def handle(self, *args, slug, format, responses, include_failed_attention, ci, output, **options):
+        study = Study.objects.filter(slug=slug).first()
+        if study is None:
+            known = ", ".join(Study.objects.values_list("slug", flat=True)) or "none"
+            raise CommandError(f"no study {slug!r} (studies: {known})", returncode=2)
+        if not output.parent.is_dir():
+            raise CommandError(f"{output.parent} is not a directory: create it first", returncode=2)
+        filters = Filters(include_failed_attention=include_failed_attention)
+        if responses:
+            text = (
+                responses_csv(study, filters)
+                if format == "csv"
+                else json.dumps(responses_json(study, filters), indent=1)
+            )
+        else:
+            result = results_build(study, filters, ci_method=ci)
+            text = results_csv(result) if format == "csv" else json.dumps(result, indent=1)
+        # Written beside the target and renamed: a failed export never leaves half a file.
+        try:
+            fd, staged = tempfile.mkstemp(dir=output.parent, prefix=f".{output.name}.")
+            with os.fdopen(fd, "w", encoding="utf-8", newline="") as handle:
+                handle.write(text)
+            os.replace(staged, output)
+        except OSError as error:
+            raise CommandError(f"cannot write {output}: {error.strerror}", returncode=2) from None
+        self.stdout.write(f"wrote {output}")
