@@ -7,11 +7,12 @@ and flattens it into CSV rows. Everything is counting over arrays; the statistic
 from __future__ import annotations
 
 import itertools
-import warnings
 
 import numpy as np
+from scipy.stats import norm
 
 from evalsite.analysis import stats
+from evalsite.analysis.mixed import fit_crossed
 from evalsite.analysis.table import ResponseTable
 from synthesis import EMOTIONS
 
@@ -147,59 +148,42 @@ class RealismAnalysis:
         return {"systems": systems, "mixed_model": self.mixed_model(table, scores, system)}
 
     def mixed_model(self, table: ResponseTable, scores, system) -> dict | None:
-        """Score ~ system, with random intercepts for rater and sentence (crossed)."""
-        import pandas as pd
-        import statsmodels.formula.api as smf
-
+        """Score ~ system, with crossed random intercepts for rater and sentence (REML)."""
         names = sorted(set(system))
-        if len(names) < 1 or table.n < 10:
+        if table.n < 10:
             return None
-        frame = pd.DataFrame(
-            {
-                "score": scores.astype(float),
-                "system": pd.Categorical(system, categories=names),
-                "rater": table.session.astype(str),
-                "sentence": np.array(table.items.sentence)[table.item],
-                "group": 1,
-            }
-        )
-        vc = {"rater": "0 + C(rater)"}
-        if frame["sentence"].nunique() > 1:
-            vc["sentence"] = "0 + C(sentence)"
-        formula = "score ~ 0 + system" if len(names) > 1 else "score ~ 1"
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            try:
-                fit = smf.mixedlm(formula, frame, groups="group", vc_formula=vc, re_formula="0").fit(reml=True)
-            except (np.linalg.LinAlgError, ValueError) as error:
-                return {"error": f"the mixed model could not be fitted: {error}"}
-        params, intervals, cov = fit.fe_params, fit.conf_int().loc[fit.fe_params.index], fit.cov_params()
-        label = {f"system[{n}]": n for n in names} if len(names) > 1 else {"Intercept": names[0]}
+        _, rater = np.unique(table.session, return_inverse=True)
+        _, sentence = np.unique(np.array(table.items.sentence)[table.item], return_inverse=True)
+        design = (system[:, None] == np.array(names)[None, :]).astype(float)
+        fit = fit_crossed(scores.astype(float), design, rater, sentence)
+        se = np.sqrt(np.diag(fit.cov_beta))
+        z = float(norm.ppf(0.975))
         effects = {
-            label[k]: {"estimate": _round(params[k]), "ci": [_round(intervals.loc[k, 0]), _round(intervals.loc[k, 1])]}
-            for k in params.index
+            name: {
+                "estimate": _round(fit.beta[i]),
+                "ci": [_round(fit.beta[i] - z * se[i]), _round(fit.beta[i] + z * se[i])],
+            }
+            for i, name in enumerate(names)
         }
         comparisons = []
-        for a, b in itertools.combinations(list(params.index), 2):
-            diff = params[a] - params[b]
-            se = float(np.sqrt(cov.loc[a, a] + cov.loc[b, b] - 2 * cov.loc[a, b]))
-            from scipy.stats import norm
-
-            comparisons.append(
-                {
-                    "systems": [label[a], label[b]],
-                    "difference": _round(diff),
-                    "p_value": float(2 * norm.sf(abs(diff) / se)) if se > 0 else None,
-                }
-            )
-        for c, p in zip(comparisons, stats.holm([c["p_value"] for c in comparisons]), strict=True):
-            c["p_value"], c["p_holm"] = _round(c["p_value"], 6), _round(p, 6)
-        variances = dict(zip(fit.model.exog_vc.names, np.atleast_1d(fit.vcomp), strict=True))
+        for i, j in itertools.combinations(range(len(names)), 2):
+            difference = fit.beta[i] - fit.beta[j]
+            variance = fit.cov_beta[i, i] + fit.cov_beta[j, j] - 2 * fit.cov_beta[i, j]
+            p = float(2 * norm.sf(abs(difference) / np.sqrt(variance))) if variance > 0 else None
+            comparisons.append({"systems": [names[i], names[j]], "difference": _round(difference), "p_value": p})
+        for c, p_holm in zip(comparisons, stats.holm([c["p_value"] for c in comparisons]), strict=True):
+            c["p_value"], c["p_holm"] = _round(c["p_value"], 6), _round(p_holm, 6)
         return {
-            "formula": f"{formula}, random intercepts: {', '.join(vc)} (crossed)",
+            "formula": "score ~ 0 + system, random intercepts: rater, sentence (crossed); REML",
             "system_effects": effects,
             "pairwise": comparisons,
-            "variance": {**{k: _round(v) for k, v in variances.items()}, "residual": _round(fit.scale)},
+            "variance": {
+                "rater": _round(fit.var_rater),
+                "sentence": _round(fit.var_sentence),
+                "residual": _round(fit.sigma2),
+            },
+            "n_raters": int(rater.max()) + 1,
+            "n_sentences": int(sentence.max()) + 1,
         }
 
     def csv_rows(self, result: dict) -> list[dict]:
