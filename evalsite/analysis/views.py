@@ -7,11 +7,11 @@ import json
 
 from django.contrib.auth.views import redirect_to_login
 from django.http import HttpResponse, JsonResponse
-from django.shortcuts import get_object_or_404, render
+from django.shortcuts import get_object_or_404, redirect, render
 from django.views.decorators.cache import never_cache
 from django.views.decorators.http import require_safe
 
-from evalsite.analysis import figures
+from evalsite.analysis import design, figures
 from evalsite.analysis.results import responses_csv, responses_json, results_build, results_csv
 from evalsite.analysis.stats import CI_METHODS
 from evalsite.analysis.table import Filters
@@ -131,3 +131,80 @@ def figure(request, slug: str, name: str, fmt: str):
     except KeyError:
         return HttpResponse(status=404)
     return HttpResponse(data, content_type="image/png" if fmt == "png" else "image/svg+xml")
+
+
+POWER_DEFAULTS = {
+    "split": "0.6",
+    "tie_share": "0.2",
+    "difference": "0.3",
+    "sd": "1.0",
+    "rate": "0.7",
+    "half_width": "0.05",
+    "alpha": "0.05",
+    "power": "0.8",
+}
+
+
+def _power(study, form: dict) -> tuple[dict | None, str]:
+    values = {k: float(v) for k, v in form.items()}
+    if study.kind == "preference":
+        result = design.preference_votes_needed(
+            values["split"], tie_share=values["tie_share"], alpha=values["alpha"], power=values["power"]
+        )
+        note = "Votes per pair of systems, exact two-sided binomial test of the decisive votes."
+    elif study.kind == "realism":
+        result = design.realism_raters_needed(
+            values["difference"], values["sd"], alpha=values["alpha"], power=values["power"]
+        )
+        note = "Ratings per system, two-sided t test between two systems."
+    else:
+        result = design.recognition_ratings_needed(values["rate"], values["half_width"], alpha=values["alpha"])
+        note = "Ratings per condition for a Wilson interval of the recognition rate no wider than that."
+    return result, note
+
+
+@never_cache
+def design_page(request, slug: str):
+    """Power calculation and dry run for a study (staff only)."""
+    if not (request.user.is_authenticated and request.user.is_active and request.user.is_staff):
+        return redirect_to_login(request.get_full_path(), login_url="/admin/login/")
+    study = get_object_or_404(Study, slug=slug)
+    behaviour = json.dumps(design.DEFAULT_BEHAVIOUR[study.kind])
+    raters, dry_run_error = "40", ""
+    if request.method == "POST":
+        behaviour, raters = request.POST.get("behaviour", ""), request.POST.get("raters", "")
+        try:
+            spec, n = json.loads(behaviour), int(raters)
+            if not isinstance(spec, dict) or not 1 <= n <= 2000:
+                raise ValueError("behaviour must be a JSON object and raters between 1 and 2000")
+            copy = design.study_copy_for_dry_run(study)
+            design.simulate_raters(copy, spec, n)
+            return redirect(f"/studies/{copy.slug}/results/")
+        except (ValueError, TypeError) as error:
+            dry_run_error = f"Dry run not started: {error}"
+    elif request.method != "GET":
+        return HttpResponse(status=405)
+    form = {k: request.GET.get(k, v) for k, v in POWER_DEFAULTS.items()}
+    power = power_note = power_error = None
+    if any(k in request.GET for k in POWER_DEFAULTS):
+        try:
+            power, power_note = _power(study, form)
+        except ValueError as error:
+            power_error = str(error)
+    n_items = study.items.filter(role="test").count()
+    return render(
+        request,
+        "analysis/design.html",
+        {
+            "study": study,
+            "form": form,
+            "power": power,
+            "power_note": power_note,
+            "power_error": power_error,
+            "behaviour": behaviour,
+            "raters": raters,
+            "dry_run_error": dry_run_error,
+            "n_items": n_items,
+            "participants_needed": -(-n_items * study.ratings_per_item // max(study.items_per_participant, 1)),
+        },
+    )

@@ -178,7 +178,11 @@ class StudyAdmin(admin.ModelAdmin):
         target = sum(obj.items.filter(role=Item.Role.TEST).values_list("target_ratings", flat=True))
         return f"{done} / {target}"
 
-    @admin.display(description="participant link")
+    @admin.display(description="links")
     def link(self, obj):
-        url = reverse("study-page", args=[obj.slug])
-        return format_html('<a href="{}">{}</a>', url, url)
+        return format_html(
+            '<a href="{}">participant page</a> · <a href="{}">results</a> · <a href="{}">design</a>',
+            reverse("study-page", args=[obj.slug]),
+            reverse("results-page", args=[obj.slug]),
+            reverse("design-page", args=[obj.slug]),
+        )

@@ -1,0 +1,96 @@
+"""Power calculations against independent computations, and the dry run end to end."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy import stats as sps
+
+from evalsite.analysis import design
+from evalsite.analysis.results import results_build
+from evalsite.studies.models import Study
+from tests.evalsite.factories import bare_stimuli, create_study
+
+pytestmark = pytest.mark.django_db
+
+
+def test_binomial_power_by_simulation(rng):
+    n, p = 80, 0.65
+    draws = rng.binomial(n, p, 4000)
+    rejected = np.mean([sps.binomtest(int(k), n, 0.5).pvalue <= 0.05 for k in draws])
+    assert design.binomial_power(n, p) == pytest.approx(rejected, abs=0.025)
+
+
+def test_preference_votes_needed_reaches_the_power_from_there_on():
+    result = design.preference_votes_needed(0.6, tie_share=0.2)
+    n = result["decisive_votes"]
+    assert all(design.binomial_power(m, 0.6) >= 0.8 for m in range(n, n + 20))
+    assert design.binomial_power(n - 10, 0.6) < 0.8
+    # The normal approximation for one proportion, ((z_a sqrt(.25) + z_b sqrt(p q)) / (p - .5))^2 ~ 194,
+    # is a little optimistic: the exact test is conservative, and its power zig-zags with n.
+    approx = ((1.959964 * 0.5 + 0.841621 * np.sqrt(0.24)) / 0.1) ** 2
+    assert approx < n < 1.12 * approx
+    assert result["total_votes"] == int(np.ceil(n / 0.8))
+    with pytest.raises(ValueError, match=r"split=0\.4"):
+        design.preference_votes_needed(0.4)
+
+
+def test_realism_raters_needed_matches_the_textbook_value():
+    # d = 0.5 at alpha .05, power .8: 64 per group (Cohen 1988, Table 2.4.1).
+    assert design.realism_raters_needed(0.5, 1.0)["ratings_per_system"] == 64
+
+
+def test_recognition_ratings_needed_gives_that_width():
+    n = design.recognition_ratings_needed(0.7, 0.05)["ratings"]
+    from evalsite.analysis.stats import proportion_ci
+
+    low, high = proportion_ci(0.7 * n, n)
+    assert (high - low) / 2 <= 0.0501
+    low, high = proportion_ci(0.7 * (n * 0.9), n * 0.9)
+    assert (high - low) / 2 > 0.05
+
+
+def test_dry_run_recovers_the_stated_behaviour(clip_library, media_root):
+    bare_stimuli(systems=["base", "full"], sentences=["a", "b", "c"], emotions=["happy", "sad"])
+    study = create_study(
+        kind="preference",
+        systems=["base", "full"],
+        sentences=["a", "b", "c"],
+        emotions=["happy", "sad"],
+        ratings_per_item=30,
+        items_per_participant=6,
+    )
+    copy = design.study_copy_for_dry_run(study)
+    assert copy.slug == f"{study.slug}-dry-run-1" and copy.items.count() == study.items.count()
+    outcome = design.simulate_raters(copy, {"strengths": {"full": 1.0, "base": 0.0}, "ties": 0.3}, 40)
+    assert outcome["completed"] == 30 and outcome["refused"] == 10  # 6 items x 30 ratings / 6 per rater
+    pair = results_build(copy)["preference"]["pairs"][0]
+    # Davidson's model with log-strengths 0 and 1, nu 0.3: P(full) = e / (1 + e + 0.3 sqrt(e)).
+    e = np.e
+    expected = e / (1 + e + 0.3 * np.sqrt(e))
+    assert pair["counts"]["second"] / pair["n"] == pytest.approx(expected, abs=0.07)
+    assert pair["n"] == 180 and study.sessions.count() == 0
+
+
+def test_design_page(client, django_user_model):
+    bare_stimuli(systems=["full"], sentences=["a"], emotions=["sad", "happy"])
+    study = create_study(
+        kind="emotion",
+        systems=["full"],
+        sentences=["a"],
+        emotions=["sad", "happy"],
+        ratings_per_item=5,
+        items_per_participant=2,
+    )
+    assert client.get(f"/studies/{study.slug}/design/").status_code == 302
+    client.force_login(django_user_model.objects.create_user("s", password="pw-long-enough-1", is_staff=True))
+    page = client.get(f"/studies/{study.slug}/design/?rate=0.7&half_width=0.05&alpha=0.05").content.decode()
+    assert "ratings" in page and "Wilson" in page
+    bad = client.get(f"/studies/{study.slug}/design/?rate=2&half_width=0.05&alpha=0.05").content.decode()
+    assert "rate=2.0 must be in (0, 1)" in bad
+    answer = client.post(f"/studies/{study.slug}/design/", {"raters": "5", "behaviour": '{"recognition": 1.0}'})
+    assert answer.status_code == 302 and answer["Location"] == f"/studies/{study.slug}-dry-run-1/results/"
+    copy = Study.objects.get(slug=f"{study.slug}-dry-run-1")
+    assert results_build(copy)["emotion"]["conditions"]["av"]["recognition"]["rate"] == 1.0
+    refused = client.post(f"/studies/{study.slug}/design/", {"raters": "5", "behaviour": "{oops"})
+    assert refused.status_code == 200 and "Dry run not started" in refused.content.decode()
