@@ -5,6 +5,7 @@ from __future__ import annotations
 import functools
 import json
 
+from django.contrib import admin
 from django.contrib.auth.views import redirect_to_login
 from django.http import HttpResponse, JsonResponse
 from django.shortcuts import get_object_or_404, redirect, render
@@ -59,6 +60,8 @@ def results_page(request, slug: str):
         request,
         "analysis/results.html",
         {
+            **admin.site.each_context(request),
+            "is_nav_sidebar_enabled": False,
             "study": study,
             "result": result,
             "kind_result": result[study.kind],
@@ -196,6 +199,8 @@ def design_page(request, slug: str):
         request,
         "analysis/design.html",
         {
+            **admin.site.each_context(request),
+            "is_nav_sidebar_enabled": False,
             "study": study,
             "form": form,
             "power": power,
