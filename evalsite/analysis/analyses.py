@@ -28,6 +28,11 @@ def _round(x, digits: int = 4):
     return None if np.isnan(x) else round(x, digits)
 
 
+def _p(x):
+    """A p-value to four significant digits (fixed decimals would print 3e-9 as 0.0)."""
+    return None if x is None else float(f"{float(x):.4g}")
+
+
 def _percent(counts: np.ndarray) -> list[float]:
     total = counts.sum()
     return [_round(100 * c / total, 2) if total else None for c in counts]
@@ -66,7 +71,7 @@ class PreferenceAnalysis:
                 by_emotion[emotion] = {
                     "counts": c,
                     "percent": dict(zip(c, _percent(np.array(list(c.values()))), strict=True)),
-                    "p_value": _round(stats.binomial_p(c["first"], c["second"]), 6),
+                    "p_value": _p(stats.binomial_p(c["first"], c["second"])),
                 }
             pairs.append(
                 {
@@ -83,7 +88,7 @@ class PreferenceAnalysis:
                 }
             )
         for pair, p_holm in zip(pairs, stats.holm([p["p_value"] for p in pairs]), strict=True):
-            pair["p_value"], pair["p_holm"] = _round(pair["p_value"], 6), _round(p_holm, 6)
+            pair["p_value"], pair["p_holm"] = _p(pair["p_value"]), _p(p_holm)
         return {"pairs": pairs, "ranking": self.ranking(pairs, rng=rng, n_boot=n_boot)}
 
     def ranking(self, pairs: list[dict], *, rng: np.random.Generator, n_boot: int) -> dict | None:
@@ -144,7 +149,8 @@ class RealismAnalysis:
         system = np.array(table.items.first_system)[table.item] if table.n else np.array([], str)
         systems = {}
         for name in sorted(set(system)):
-            systems[name] = {k: _round(v) for k, v in stats.mean_ci(scores[system == name]).items()}
+            summary = stats.mean_ci(scores[system == name])
+            systems[name] = {**{k: _round(v) for k, v in summary.items()}, "n": summary["n"]}
         return {"systems": systems, "mixed_model": self.mixed_model(table, scores, system)}
 
     def mixed_model(self, table: ResponseTable, scores, system) -> dict | None:
@@ -172,7 +178,7 @@ class RealismAnalysis:
             p = float(2 * norm.sf(abs(difference) / np.sqrt(variance))) if variance > 0 else None
             comparisons.append({"systems": [names[i], names[j]], "difference": _round(difference), "p_value": p})
         for c, p_holm in zip(comparisons, stats.holm([c["p_value"] for c in comparisons]), strict=True):
-            c["p_value"], c["p_holm"] = _round(c["p_value"], 6), _round(p_holm, 6)
+            c["p_value"], c["p_holm"] = _p(c["p_value"]), _p(p_holm)
         return {
             "formula": "score ~ 0 + system, random intercepts: rater, sentence (crossed); REML",
             "system_effects": effects,
