@@ -10,7 +10,7 @@ DEMO_ENV := DJANGO_HTTPS=0
 # The embedded default data built so far: the default actor's corpus.
 DEMO_CORPUS := var/corpus/default
 
-.PHONY: demo test lint serve clean-venv
+.PHONY: demo test test-postgres lint serve clean-venv
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -44,6 +44,15 @@ test: $(VENV)/.lock-test
 	@bash scripts/ensure-chromium
 	@$(BIN)/python -m pytest $(PYTEST_ARGS); status=$$?; \
 	  if [ $$status -eq 5 ]; then echo "make test: pytest collected no tests"; fi; exit $$status
+	@$(MAKE) --no-print-directory test-postgres
+
+# The site's database tests once more against a real PostgreSQL server (Debian's, started under var/pg).
+test-postgres: $(VENV)/.lock-test
+	@url=$$(scripts/ensure-postgres) || exit $$?; \
+	  echo "database tests again, on PostgreSQL ($$url)"; \
+	  DATABASE_URL=$$url $(BIN)/python -m pytest -m "not browser" tests/evalsite $(PYTEST_ARGS); status=$$?; \
+	  scripts/ensure-postgres stop; \
+	  if [ $$status -eq 5 ]; then echo "make test-postgres: pytest collected no tests"; fi; exit $$status
 
 lint: $(VENV)/.lock-test
 	$(BIN)/ruff check .

@@ -5,14 +5,19 @@ pytestmark = pytest.mark.django_db
 
 
 def test_healthz_reports_database_ok(client):
+    from django.db import connection
+
     response = client.get("/healthz")
     assert response.status_code == 200
     assert response["Content-Type"] == "application/json"
     body = response.json()
-    assert body == {"status": "ok", "database": {"vendor": "sqlite", "status": "ok"}}
+    # The suite runs on SQLite and, in CI, again on PostgreSQL.
+    assert body == {"status": "ok", "database": {"vendor": connection.vendor, "status": "ok"}}
+    assert connection.vendor in ("sqlite", "postgresql")
 
 
 def test_healthz_reports_unreachable_database_as_503(client, monkeypatch):
+    from django.db import connection
     from django.db.backends.utils import CursorWrapper
 
     def refuse(self, sql, params=None):
@@ -22,7 +27,7 @@ def test_healthz_reports_unreachable_database_as_503(client, monkeypatch):
     response = client.get("/healthz")
     assert response.status_code == 503
     assert response.json()["database"] == {
-        "vendor": "sqlite",
+        "vendor": connection.vendor,
         "status": "error",
         "message": "could not connect to server",
     }
