@@ -181,7 +181,7 @@ def test_phone_layout(browser, live_server, clip_library, media_root, screenshot
         emotions=["happy"],
     )
     context = browser.new_context(
-        viewport={"width": 390, "height": 844}, device_scale_factor=2, is_mobile=True, has_touch=True
+        viewport={"width": 390, "height": 844}, device_scale_factor=2, is_mobile=True, has_touch=True, bypass_csp=True
     )
     page = context.new_page()
     enter(page, live_server, study, pid="phone")
