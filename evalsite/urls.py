@@ -17,3 +17,6 @@ urlpatterns = [
     path("studies/", include("evalsite.analysis.urls")),
     path("media/s/<str:public_id>", media.stimulus_media, name="stimulus-media"),
 ]
+
+handler404 = "evalsite.core.views.not_found"
+handler500 = "evalsite.core.views.server_error"

@@ -218,3 +218,9 @@ def test_responses_never_name_a_system(client, study):
     texts.append(client.get(f"/s/{study.slug}/?PROLIFIC_PID=p1").content.decode())
     for text in texts:
         assert "base" not in text.lower() and "full" not in text.lower()
+
+
+def test_unknown_api_paths_are_json_404(client):
+    answer = client.get("/api/v1/studies/no%20such/sessions")
+    assert_error(answer, 404, "not_found")
+    assert client.get("/no-such-page/").status_code == 404

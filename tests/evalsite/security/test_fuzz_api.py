@@ -1,0 +1,40 @@
+"""Fuzz the participant API from its own OpenAPI document (schemathesis): never a 500, and every
+refusal is a JSON error with a code and a message."""
+
+from __future__ import annotations
+
+import pytest
+import schemathesis
+from django.core.wsgi import get_wsgi_application
+from hypothesis import HealthCheck, settings
+
+from evalsite.participation import services
+from tests.evalsite.factories import bare_stimuli, create_study
+
+schema = schemathesis.openapi.from_wsgi("/api/v1/openapi.json", get_wsgi_application())
+
+
+@pytest.fixture
+def live_session(db):
+    """A real study and session, so that generated requests also reach the deeper checks."""
+    bare_stimuli(systems=["base", "full"], sentences=["a", "b"], emotions=["happy"])
+    study = create_study(
+        slug="fuzz", kind="preference", systems=["base", "full"], sentences=["a", "b"], emotions=["happy"]
+    )
+    return services.session_start(study=study, participant_id="fuzzer", consent=True).session
+
+
+@schema.parametrize()
+@settings(max_examples=60, deadline=None, suppress_health_check=list(HealthCheck), derandomize=True)
+@pytest.mark.django_db
+def test_participant_api_never_fails_with_a_server_error(case, live_session):
+    # Half the generated paths use the real study and session (the rest exercise the 404s).
+    if "token" in (case.path_parameters or {}) and hash(str(case.body)) % 2 == 0:
+        case.path_parameters["token"] = live_session.token
+    if "slug" in (case.path_parameters or {}) and hash(str(case.body)) % 2 == 0:
+        case.path_parameters["slug"] = "fuzz"
+    response = case.call()
+    assert response.status_code < 500, (case.path, case.body, response.text[:300])
+    if 400 <= response.status_code < 500:
+        body = response.json()
+        assert set(body) == {"error", "message"} and body["error"] and body["message"]
