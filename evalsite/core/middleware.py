@@ -1,8 +1,13 @@
 from __future__ import annotations
 
+import logging
+
+from django.db import InterfaceError, OperationalError
 from django.http import JsonResponse
 
-from evalsite.core.errors import ApiError
+from evalsite.core.errors import ApiError, ServiceUnavailable
+
+logger = logging.getLogger(__name__)
 
 
 class ApiErrorMiddleware:
@@ -17,6 +22,18 @@ class ApiErrorMiddleware:
     def process_exception(self, request, exception):
         if isinstance(exception, ApiError):
             return JsonResponse(exception.as_json(), status=exception.status)
+        if isinstance(exception, OperationalError | InterfaceError) and request.path.startswith("/api/"):
+            # The database is unreachable (restarting, failing over): the request's transaction
+            # was rolled back, unless the failure hit its very commit; either way the client
+            # repeats it, and a repeated answer that was stored is refused with 409.
+            logger.warning("database unavailable for %s: %s", request.path, str(exception).splitlines()[0])
+            error = ServiceUnavailable(
+                "the database is unavailable for a moment: try again (an answer that was stored is then refused "
+                "with 409 already_answered)"
+            )
+            response = JsonResponse(error.as_json(), status=error.status)
+            response["Retry-After"] = "2"
+            return response
         return None
 
 

@@ -67,22 +67,35 @@ class Fill:
 
 
 def item_fills(study: Study, now: dt.datetime, *, exclude_session: Session | None = None) -> list[Fill]:
-    """The fill of every rated (test) item of ``study``, optionally leaving one session out."""
-    complete, reserved = counted("assignments__"), reserving(study, now, "assignments__")
+    """The fill of every rated (test) item of ``study``, leaving one session's reservations out.
+
+    Live reservations are read before the items' complete-rating counters: an answer committed
+    in between is then counted twice (reserved and complete), never missed, so the allocator can
+    under-assign by one for a moment but never over-assign.
+    """
+    live = Assignment.objects.filter(
+        session__study=study,
+        session__status=Session.Status.ACTIVE,
+        session__last_seen__gt=live_since(study, now),
+        answered__isnull=True,
+        withdrawn=False,
+        item__role=Item.Role.TEST,
+    )
     if exclude_session is not None:
-        mine = Q(assignments__session=exclude_session)
-        complete, reserved = complete & ~mine, reserved & ~mine
+        live = live.exclude(session=exclude_session)
+    reserved = {
+        row["item_id"]: (row["n"], row["s"])
+        for row in live.values("item_id").annotate(n=Count("id"), s=Count("id", filter=Q(swapped=True)))
+    }
     rows = (
         Item.objects.filter(study=study, role=Item.Role.TEST)
-        .annotate(
-            n_complete=Count("assignments", filter=complete),
-            n_reserved=Count("assignments", filter=reserved),
-            n_swapped=Count("assignments", filter=(complete | reserved) & Q(assignments__swapped=True)),
-        )
         .order_by("id")
-        .values_list("id", "target_ratings", "n_complete", "n_reserved", "n_swapped")
+        .values_list("id", "target_ratings", "complete_ratings", "complete_swapped")
     )
-    return [Fill(*row) for row in rows]
+    return [
+        Fill(item_id, target, complete, reserved.get(item_id, (0, 0))[0], swapped + reserved.get(item_id, (0, 0))[1])
+        for item_id, target, complete, swapped in rows
+    ]
 
 
 def choose_items(
@@ -106,9 +119,14 @@ def choose_swapped(fill: Fill, rng: np.random.Generator) -> bool:
 def has_room(assignment: Assignment, now: dt.datetime) -> bool:
     """Whether a test item still has a place for this session, others' live reservations counted."""
     study = assignment.session.study
-    others = Assignment.objects.filter(item_id=assignment.item_id).exclude(session=assignment.session)
-    taken = others.filter(counted() | reserving(study, now)).count()
-    return taken < assignment.item.target_ratings
+    others_reserving = (
+        Assignment.objects.filter(item_id=assignment.item_id)
+        .exclude(session=assignment.session)
+        .filter(reserving(study, now))
+    )
+    reserved = others_reserving.count()
+    complete = Item.objects.filter(pk=assignment.item_id).values_list("complete_ratings", flat=True).get()
+    return complete + reserved < assignment.item.target_ratings
 
 
 def attention_items(study: Study) -> list[Item]:

@@ -11,6 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from django.db import transaction
+from django.db.models import F
 from django.utils import timezone
 
 from evalsite.core.errors import BadRequest, Conflict, NotFound
@@ -161,7 +162,9 @@ def current_assignment(session: Session, now: dt.datetime | None = None) -> Assi
     now = _now(now)
     _require_active(session)
     with transaction.atomic():
-        study = _lock_study(session.study)
+        # Only a session back after its time-out competes with the allocator for places; the
+        # ordinary path takes no study-wide lock.
+        study = _lock_study(session.study) if _lapsed(session, now) else session.study
         _reclaim(session, study, now)
         pending = (
             session.assignments.select_related("item", "item__first", "item__second", "session__study")
@@ -211,9 +214,14 @@ def response_record(*, session: Session, item, answer, response_ms, played, now:
     _require_active(session)
     kind = kind_of(session.study)
     with transaction.atomic():
-        _lock_study(session.study)
+        lapsed = _lapsed(session, now)
+        if lapsed:
+            _lock_study(session.study)
+        # The assignment row is locked: two copies of one request are serialised, and the
+        # second finds the first's answer.
         found = (
-            session.assignments.select_related("item", "item__first", "item__second", "session__study")
+            session.assignments.select_for_update(of=("self",))
+            .select_related("item", "item__first", "item__second", "session__study")
             .filter(item_id=item_id)
             .first()
         )
@@ -228,8 +236,9 @@ def response_record(*, session: Session, item, answer, response_ms, played, now:
         _check_watched(kind, found, played, now)
         # Someone else may have taken this place while the session was away: then the item is
         # withdrawn (and replaced if another has room) and the answer is not recorded.
-        _reclaim(session, session.study, now)
-        found.refresh_from_db(fields=["withdrawn"])
+        if lapsed:
+            _reclaim(session, session.study, now)
+            found.refresh_from_db(fields=["withdrawn"])
         place_lost = found.withdrawn
         if not place_lost:
             response = Response.objects.create(
@@ -243,6 +252,11 @@ def response_record(*, session: Session, item, answer, response_ms, played, now:
             )
             found.answered = now
             found.save(update_fields=["answered"])
+            if found.item.role == Item.Role.TEST:
+                Item.objects.filter(pk=found.item_id).update(
+                    complete_ratings=F("complete_ratings") + 1,
+                    complete_swapped=F("complete_swapped") + int(found.swapped),
+                )
         _touch(session, now)
     if place_lost:
         raise Conflict(
@@ -309,10 +323,21 @@ def session_complete(*, session: Session, now: dt.datetime | None = None) -> Com
             failures = Response.objects.filter(assignment__session=session, correct=False).count()
             failed = failures > session.study.max_attention_failures
             session.status = Session.Status.FAILED_ATTENTION if failed else Session.Status.COMPLETED
+            if failed:
+                _take_back_ratings(session)
             session.finished = now
             session.last_seen = now
             session.save(update_fields=["status", "finished", "last_seen"])
         return completion_for(session)
+
+
+def _take_back_ratings(session: Session) -> None:
+    """A session that failed its attention checks stops counting: its items have room again."""
+    rated = session.assignments.filter(answered__isnull=False, withdrawn=False, item__role=Item.Role.TEST)
+    for item_id, swapped in rated.values_list("item_id", "swapped"):
+        Item.objects.filter(pk=item_id).update(
+            complete_ratings=F("complete_ratings") - 1, complete_swapped=F("complete_swapped") - int(swapped)
+        )
 
 
 PLAYBACK_EVENTS = ("error", "stalled", "play", "ended")

@@ -175,6 +175,13 @@ class Item(models.Model):
         default=list, blank=True, help_text="Attention checks: the answers that pass, in the kind's canonical terms."
     )
     target_ratings = models.PositiveIntegerField()
+    # Counters kept by the participation services in the same transaction as each answer (and
+    # taken back when a session fails its attention checks), so that assigning items to a new
+    # participant reads one row per item instead of counting every response.
+    complete_ratings = models.PositiveIntegerField(default=0, editable=False)
+    complete_swapped = models.PositiveIntegerField(
+        default=0, editable=False, help_text="Of the complete ratings, those shown in swapped order."
+    )
 
     class Meta:
         ordering = ["study", "id"]

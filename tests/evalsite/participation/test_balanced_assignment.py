@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from evalsite.core.errors import Conflict
+from evalsite.participation import assignment as alloc
 from evalsite.participation import services
 from evalsite.participation.models import Assignment, Session
 from evalsite.studies.models import Item
@@ -107,6 +108,10 @@ def test_sixty_participants_with_drop_outs_fill_every_item_exactly_and_balance_t
         assert complete.count() == item.target_ratings == 6, (item, complete.count())
         swapped = complete.filter(swapped=True).count()
         assert abs(swapped - (complete.count() - swapped)) <= 1, (item, swapped)
+        # The counters the allocator reads agree with a count of the responses themselves.
+        item.refresh_from_db()
+        counted = Assignment.objects.filter(alloc.counted(), item=item)
+        assert (item.complete_ratings, item.complete_swapped) == (counted.count(), counted.filter(swapped=True).count())
     # Each pair of systems, over its items, is shown equally often in each order (within one per item).
     by_pair = Counter()
     for a in Assignment.objects.filter(item__study=study, answered__isnull=False, withdrawn=False).select_related(

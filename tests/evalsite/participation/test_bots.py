@@ -114,6 +114,10 @@ def test_failed_attention_check_gets_its_own_code(client, clip_library, media_ro
     careful = play(client, study, participant="careful", answer_for=lambda item: "sad")
     assert careful["completion_code"] == "C-DONE"
     assert Session.objects.get(participant_id="careless").status == Session.Status.FAILED_ATTENTION
+    # The careless ratings were taken back: each item counts the careful participant's only.
+    from evalsite.studies.models import Item
+
+    assert list(study.items.filter(role=Item.Role.TEST).values_list("complete_ratings", flat=True)) == [1, 1]
 
 
 def test_declining_consent_gets_the_no_consent_code_and_no_items(client, clip_library, media_root):

@@ -27,20 +27,37 @@
     $("status").textContent = text || "";
   }
 
+  const sleep = (ms) => new Promise((resolve) => setTimeout(resolve, ms));
+
+  // A lost connection or a 503 (the server or its database restarting) is retried with back-off:
+  // every request is safe to repeat (a repeated answer is refused with 409 and the first stands).
   async function call(method, path, body) {
-    const response = await fetch(api + path, {
-      method,
-      headers: body ? { "Content-Type": "application/json" } : {},
-      body: body ? JSON.stringify(body) : undefined,
-      credentials: "same-origin",
-    });
-    let data = {};
-    try {
-      data = await response.json();
-    } catch (error) {
-      data = { error: "bad_response", message: `the server answered ${response.status}` };
+    for (let attempt = 0; ; attempt++) {
+      let response = null;
+      try {
+        response = await fetch(api + path, {
+          method,
+          headers: body ? { "Content-Type": "application/json" } : {},
+          body: body ? JSON.stringify(body) : undefined,
+          credentials: "same-origin",
+        });
+      } catch (error) {
+        response = null;
+      }
+      if ((response === null || response.status === 503) && attempt < 6) {
+        status("Connection interrupted; trying again…");
+        await sleep(500 * 2 ** attempt);
+        continue;
+      }
+      if (response === null) return { status: 0, ok: false, data: { error: "offline", message: "The site cannot be reached. Please check your connection and reload; your progress is kept." } };
+      let data = {};
+      try {
+        data = await response.json();
+      } catch (error) {
+        data = { error: "bad_response", message: `the server answered ${response.status}` };
+      }
+      return { status: response.status, ok: response.ok, data };
     }
-    return { status: response.status, ok: response.ok, data };
   }
 
   function setProgress(progress) {

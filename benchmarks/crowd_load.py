@@ -1,0 +1,349 @@
+"""A crowd on loopback: N concurrent participants through the participant API under gunicorn (issue 9).
+
+    .venv/bin/python benchmarks/crowd_load.py --database postgres --participants 200 --seconds 30
+    .venv/bin/python benchmarks/crowd_load.py --database sqlite --participants 200 --seconds 30
+    .venv/bin/python benchmarks/crowd_load.py --database postgres --kill-server-at 10    # faults
+    .venv/bin/python benchmarks/crowd_load.py --database postgres --restart-database-at 10
+
+Starts its own database (PostgreSQL from scripts/ensure-postgres, or an SQLite file under var/bench),
+a study of 0-second-minimum clips (so that must-watch does not throttle the bots), and gunicorn on a
+free port; then runs N participants as asyncio tasks over keep-alive HTTP/1.1 connections: start a
+session, then next / responses until done, then complete; each finished participant is replaced
+by a new one until the time is up. Afterwards it checks, in the database, that every response that
+got a 201 is stored exactly once, that no response exists that did not get a 201, and that no item
+has more complete ratings than its target. With --kill-server-at T it sends SIGKILL to gunicorn
+(master and workers) at T seconds and starts it again; with --restart-database-at T it restarts
+PostgreSQL; bots whose request failed retry it (the API is idempotent where it must be: a second
+answer is a 409, a second session start resumes).
+"""
+
+from __future__ import annotations
+
+import argparse
+import asyncio
+import datetime as dt
+import json
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+BIN = ROOT / ".venv" / "bin"
+
+
+def free_port() -> int:
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        return probe.getsockname()[1]
+
+
+def database_url(kind: str) -> str:
+    if kind == "postgres":
+        base = subprocess.run(
+            [str(ROOT / "scripts" / "ensure-postgres")], capture_output=True, text=True, check=True
+        ).stdout.strip()
+        admin = base
+        name = "vtts_load"
+        subprocess.run(
+            ["psql", admin, "-qc", f"DROP DATABASE IF EXISTS {name} WITH (FORCE)"], check=True, capture_output=True
+        )
+        subprocess.run(["psql", admin, "-qc", f"CREATE DATABASE {name}"], check=True, capture_output=True)
+        return base.rsplit("/", 1)[0] + f"/{name}?conn_max_age=60&connect_timeout=3"
+    path = ROOT / "var" / "bench" / "load.sqlite3"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    for suffix in ("", "-wal", "-shm"):
+        Path(str(path) + suffix).unlink(missing_ok=True)
+    return f"sqlite:///{path}"
+
+
+def environment(url: str) -> dict:
+    return {
+        **os.environ,
+        "DATABASE_URL": url,
+        "DJANGO_HTTPS": "0",
+        "DJANGO_SECRET_KEY": "load-" + "k" * 50,
+        "DJANGO_SETTINGS_MODULE": "evalsite.settings",
+        "DJANGO_LOG_LEVEL": "ERROR",
+    }
+
+
+def prepare(url: str, items: int, ratings: int) -> str:
+    """Migrate and create the study in a child process (settings are read at start-up)."""
+    env = environment(url)
+    subprocess.run([str(BIN / "python"), "manage.py", "migrate", "-v0"], cwd=ROOT, env=env, check=True)
+    code = f"""
+import django; django.setup()
+from tests.evalsite.factories import bare_stimuli, create_study
+from evalsite.studies.models import Stimulus
+sentences = [f"l{{i:03d}}" for i in range({items})]
+bare_stimuli(systems=["full"], sentences=sentences, emotions=["happy"])
+Stimulus.objects.update(duration=0.0)
+create_study(slug="load", kind="realism", systems=["full"], sentences=sentences, emotions=["happy"], ratings_per_item={ratings}, items_per_participant=10, reservation_timeout=600)
+"""
+    subprocess.run([str(BIN / "python"), "-c", code], cwd=ROOT, env=env, check=True)
+    return "load"
+
+
+def start_server(url: str, port: int, workers: int) -> subprocess.Popen:
+    server = subprocess.Popen(
+        [str(BIN / "gunicorn"), "evalsite.wsgi", "--preload", "--bind", f"127.0.0.1:{port}", "--workers", str(workers), "--worker-class", "gthread", "--threads", "4", "--log-level", "warning", "--backlog", "2048"],
+        cwd=ROOT, env=environment(url), start_new_session=True,
+    )  # fmt: skip
+    for _ in range(200):
+        try:
+            with socket.create_connection(("127.0.0.1", port), timeout=0.2):
+                return server
+        except OSError:
+            time.sleep(0.05)
+    raise RuntimeError("gunicorn did not start")
+
+
+class Connection:
+    """A keep-alive HTTP/1.1 connection; reconnects when the server went away."""
+
+    def __init__(self, port: int):
+        self.port, self.reader, self.writer = port, None, None
+
+    async def request(self, method: str, path: str, body: dict | None = None) -> tuple[int, dict]:
+        try:
+            return await asyncio.wait_for(self._request(method, path, body), timeout=15)
+        except TimeoutError:
+            self.close()
+            raise ConnectionError("no answer within 15 s") from None
+
+    async def _request(self, method: str, path: str, body: dict | None = None) -> tuple[int, dict]:
+        payload = b"" if body is None else json.dumps(body).encode()
+        head = f"{method} {path} HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Type: application/json\r\nContent-Length: {len(payload)}\r\n\r\n"
+        for _attempt in range(2):
+            try:
+                if self.writer is None:
+                    self.reader, self.writer = await asyncio.open_connection("127.0.0.1", self.port)
+                self.writer.write(head.encode() + payload)
+                await self.writer.drain()
+                status_line = await self.reader.readline()
+                if not status_line:
+                    raise ConnectionError("closed")
+                status = int(status_line.split()[1])
+                length, close = 0, False
+                while (line := await self.reader.readline()) not in (b"\r\n", b""):
+                    name, _, value = line.decode().partition(":")
+                    if name.lower() == "content-length":
+                        length = int(value)
+                    if name.lower() == "connection" and "close" in value.lower():
+                        close = True
+                data = await self.reader.readexactly(length) if length else b""
+                if close:
+                    self.close()
+                return status, json.loads(data) if data else {}
+            except (ConnectionError, OSError, asyncio.IncompleteReadError, ValueError):
+                self.close()
+        raise ConnectionError("request failed twice")
+
+    def close(self):
+        if self.writer is not None:
+            self.writer.close()
+        self.reader = self.writer = None
+
+
+class Stats:
+    def __init__(self):
+        self.latency = {"sessions": [], "next": [], "responses": [], "complete": []}
+        self.accepted: set[tuple[str, int]] = set()
+        self.errors: dict[str, int] = {}
+        self.completed = 0
+        self.full = False
+
+    def error(self, what: str):
+        self.errors[what] = self.errors.get(what, 0) + 1
+
+
+async def timed(stats: Stats, kind: str, call):
+    t0 = time.perf_counter()
+    result = await call
+    stats.latency[kind].append(time.perf_counter() - t0)
+    return result
+
+
+async def participant(number: int, port: int, slug: str, stats: Stats, deadline: float):
+    connection = Connection(port)
+    pid = f"bot-{number}"
+    try:
+        while time.perf_counter() < deadline:
+            try:
+                status, body = await timed(
+                    stats,
+                    "sessions",
+                    connection.request(
+                        "POST", f"/api/v1/studies/{slug}/sessions", {"participant_id": pid, "consent": True}
+                    ),
+                )
+            except ConnectionError:
+                stats.error("connection")
+                await asyncio.sleep(0.2)
+                continue
+            if status == 409 and body.get("error") == "study_full":
+                stats.full = True
+                return
+            if status not in (200, 201):
+                stats.error(f"sessions {status}")
+                await asyncio.sleep(0.2)
+                continue
+            token = body["session"]
+            break
+        else:
+            return
+        while time.perf_counter() < deadline:
+            try:
+                status, body = await timed(stats, "next", connection.request("GET", f"/api/v1/sessions/{token}/next"))
+                if status != 200:
+                    stats.error(f"next {status}")
+                    await asyncio.sleep(0.5)
+                    continue
+                if body["item"] is None:
+                    status, _ = await timed(
+                        stats, "complete", connection.request("POST", f"/api/v1/sessions/{token}/complete", {})
+                    )
+                    stats.completed += status == 200
+                    return
+                item = body["item"]
+                answer = {
+                    "item": item["id"],
+                    "answer": "3",
+                    "response_ms": 1500,
+                    "played": {s["slot"]: s["duration"] for s in item["stimuli"]},
+                }
+                status, body = await timed(
+                    stats, "responses", connection.request("POST", f"/api/v1/sessions/{token}/responses", answer)
+                )
+                if status == 201 or (status == 409 and body.get("error") == "already_answered"):
+                    # A 409 "already answered" follows a retry whose first attempt was stored.
+                    stats.accepted.add((token, item["id"]))
+                elif status != 409:  # 409 reservation_expired: its place went elsewhere
+                    stats.error(f"responses {status}")
+            except ConnectionError:
+                stats.error("connection")
+                await asyncio.sleep(0.2)
+    finally:
+        connection.close()
+
+
+async def crowd(port: int, slug: str, n: int, seconds: float, stats: Stats, faults) -> float:
+    start = time.perf_counter()
+    deadline = start + seconds
+    counter = iter(range(10**9))
+
+    async def slot():
+        while time.perf_counter() < deadline and not stats.full:
+            await participant(next(counter), port, slug, stats, deadline)
+
+    tasks = [asyncio.create_task(slot()) for _ in range(n)]
+    if faults is not None:
+        tasks.append(asyncio.create_task(faults(start)))
+    await asyncio.gather(*tasks)
+    return time.perf_counter() - start
+
+
+def verify(url: str, slug: str, accepted: set) -> dict:
+    code = f"""
+import django, json; django.setup()
+from evalsite.participation.models import Response
+from evalsite.studies.models import Item
+from django.db.models import Count, Q
+rows = list(Response.objects.filter(assignment__item__study__slug="{slug}").values_list("assignment__session__token", "assignment__item_id"))
+over = sum(1 for i in Item.objects.filter(study__slug="{slug}").annotate(n=Count("assignments", filter=Q(assignments__answered__isnull=False, assignments__withdrawn=False))) if i.n > i.target_ratings)
+print(json.dumps({{"rows": rows, "over_target": over}}))
+"""
+    out = subprocess.run(
+        [str(BIN / "python"), "-c", code], cwd=ROOT, env=environment(url), capture_output=True, text=True, check=True
+    )
+    data = json.loads(out.stdout.strip().splitlines()[-1])
+    stored = [tuple(r) for r in data["rows"]]
+    return {
+        "stored": len(stored),
+        "duplicates": len(stored) - len(set(stored)),
+        "lost": len(accepted - set(stored)),
+        "unacknowledged": len(set(stored) - accepted),
+        "over_target": data["over_target"],
+    }
+
+
+def percentile(values, q):
+    values = sorted(values)
+    return values[min(int(q * len(values)), len(values) - 1)] * 1000 if values else float("nan")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--database", choices=["postgres", "sqlite"], default="postgres")
+    parser.add_argument("--participants", type=int, default=200)
+    parser.add_argument("--seconds", type=float, default=30)
+    parser.add_argument("--workers", type=int, default=3)
+    parser.add_argument("--items", type=int, default=2000)
+    parser.add_argument("--ratings", type=int, default=50)
+    parser.add_argument("--kill-server-at", type=float, default=None)
+    parser.add_argument("--restart-database-at", type=float, default=None)
+    args = parser.parse_args()
+    from machine import describe
+
+    url = database_url(args.database)
+    slug = prepare(url, args.items, args.ratings)
+    port = free_port()
+    server = {"process": start_server(url, port, args.workers)}
+    stats = Stats()
+    events = []
+
+    async def faults(start):
+        if args.kill_server_at is not None:
+            await asyncio.sleep(args.kill_server_at)
+            os.killpg(server["process"].pid, signal.SIGKILL)
+            server["process"].wait()
+            events.append(f"SIGKILL to gunicorn at {time.perf_counter() - start:.1f} s")
+            server["process"] = await asyncio.to_thread(start_server, url, port, args.workers)
+            events.append(f"gunicorn serving again at {time.perf_counter() - start:.1f} s")
+        if args.restart_database_at is not None and args.database == "postgres":
+            await asyncio.sleep(args.restart_database_at)
+            pgdata = ROOT / "var" / "pg"
+            pg_ctl = sorted(Path("/usr/lib/postgresql").glob("*/bin/pg_ctl"))[-1]
+            # -l: the restarted server must not inherit (and hold open) this process's pipes.
+            restart = [str(pg_ctl), "-D", str(pgdata), "-l", str(pgdata / "server.log"), "-m", "fast", "-w", "restart"]
+            command = ["runuser", "-u", "postgres", "--", *restart] if os.getuid() == 0 else restart
+            await asyncio.to_thread(
+                subprocess.run, command, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL
+            )
+            events.append(f"PostgreSQL restarted at {time.perf_counter() - start:.1f} s")
+
+    fault_task = faults if (args.kill_server_at is not None or args.restart_database_at is not None) else None
+    try:
+        elapsed = asyncio.run(crowd(port, slug, args.participants, args.seconds, stats, fault_task))
+    finally:
+        os.killpg(server["process"].pid, signal.SIGTERM)
+        server["process"].wait()
+    check = verify(url, slug, stats.accepted)
+    print(
+        f"date: {dt.date.today()}  machine: {describe()}  database: {args.database}  gunicorn: {args.workers} gthread workers x 4 threads"
+    )
+    print(
+        f"{args.participants} concurrent participants for {elapsed:.1f} s: {len(stats.accepted)} responses accepted ({len(stats.accepted) / elapsed:.0f}/s), {stats.completed} sessions completed"
+    )
+    for kind, values in stats.latency.items():
+        if values:
+            print(
+                f"  {kind:9s} n={len(values):6d}  p50 {percentile(values, 0.5):6.1f} ms  p95 {percentile(values, 0.95):6.1f} ms  p99 {percentile(values, 0.99):6.1f} ms"
+            )
+    print(f"  errors: {stats.errors or 'none'}")
+    for event in events:
+        print(f"  fault: {event}")
+    print(f"  database check: {check}")
+    ok = check["lost"] == 0 and check["duplicates"] == 0 and check["unacknowledged"] == 0 and check["over_target"] == 0
+    print("  nothing lost or duplicated, no quota exceeded" if ok else "  INTEGRITY PROBLEM")
+    sys.exit(0 if ok else 1)
+
+
+if __name__ == "__main__":
+    main()
