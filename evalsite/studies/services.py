@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import hashlib
+import os
 import shutil
 import tempfile
 from pathlib import Path
@@ -85,7 +86,13 @@ def stimulus_create(
         open(path, "rb") as source,
         tempfile.NamedTemporaryFile(dir=target.parent, prefix=".incoming.", delete=False) as staged,
     ):
-        shutil.copyfileobj(source, staged)
+        try:
+            shutil.copyfileobj(source, staged)
+            staged.flush()
+            os.fsync(staged.fileno())
+        except OSError as error:
+            Path(staged.name).unlink(missing_ok=True)
+            raise OSError(error.errno, f"cannot store {path.name} in {target.parent}: {error.strerror}") from None
     Path(staged.name).replace(target)
     stimulus.file.name = name
     try:

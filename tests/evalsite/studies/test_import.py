@@ -99,3 +99,27 @@ def test_import_command(tmp_path, clip_library):
     assert result.returncode == 0 and "imported 1 stimuli" in result.stdout, result.stderr
     bad = manage("import_stimuli", str(tmp_path / "nope.csv"), env=env)
     assert bad.returncode == 2 and "cannot read" in bad.stderr and "Traceback" not in bad.stderr
+
+
+def test_a_full_disk_is_a_clear_error_and_leaves_nothing(tmp_path, media_root, clip_library, monkeypatch):
+    import errno
+    import shutil
+
+    (tmp_path / "ok.mp4").write_bytes(clip_library.clip("av", 0.2).read_bytes())
+    (tmp_path / "ok2.mp4").write_bytes(clip_library.clip("av", 0.2).read_bytes())
+    rows = read_manifest(manifest(tmp_path, ["ok.mp4,sys,s1,Text.,happy,av", "ok2.mp4,sys,s2,Text.,happy,av"]))
+    real_copy, calls = shutil.copyfileobj, []
+
+    def copy_until_full(source, target, *args):
+        # The boundary: the second file meets a full disk part-way (the real copy runs first).
+        calls.append(1)
+        if len(calls) == 2:
+            target.write(source.read(100))
+            raise OSError(errno.ENOSPC, "No space left on device")
+        return real_copy(source, target, *args)
+
+    monkeypatch.setattr(shutil, "copyfileobj", copy_until_full)
+    with pytest.raises(OSError, match=r"cannot store ok2\.mp4 in .*: No space left on device"):
+        stimuli_import(rows=rows)
+    assert Stimulus.objects.count() == 0
+    assert list((media_root / "stimuli").iterdir()) == []  # neither the first file nor a partial second

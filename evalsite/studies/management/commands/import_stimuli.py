@@ -31,6 +31,6 @@ class Command(BaseCommand):
         try:
             with tqdm(total=len(rows), desc="import", unit="file") as progress:
                 created = stimuli_import(rows=rows, face_px=face_height, progress=progress)
-        except ValueError as error:
+        except (ValueError, OSError) as error:
             raise CommandError(f"nothing imported: {error}", returncode=2) from None
         self.stdout.write(f"imported {len(created)} stimuli from {manifest}")
