@@ -7,8 +7,20 @@ PORT ?= 8000
 # The local demo serves plain HTTP on loopback, so secure-only cookies and the HTTPS redirect are off.
 DEMO_ENV := DJANGO_HTTPS=0
 
-# The embedded default data built so far: the default actor's corpus.
-DEMO_CORPUS := var/corpus/default
+# The embedded default data: the default actor's corpus, its four voices, the demo studies.
+# DEMO_SIZE=small builds a smaller corpus (4 sentences per emotion, 192 px) under var/demo-small,
+# with a database of its own, in a few minutes.
+ifeq ($(DEMO_SIZE),small)
+DEMO_VAR := $(CURDIR)/var/demo-small
+DEMO_RECORD_ARGS := --sentences-per-emotion 4 --size 192
+DEMO_BUILD_ARGS := --size 192
+else
+DEMO_VAR := $(CURDIR)/var
+DEMO_RECORD_ARGS := --sentences-per-emotion 10
+DEMO_BUILD_ARGS :=
+endif
+DEMO_CORPUS := $(DEMO_VAR)/corpus/default
+DEMO_ENV += VTTS_VAR_DIR=$(DEMO_VAR) EVALSITE_VAR_DIR=$(DEMO_VAR)
 
 .PHONY: demo test test-postgres lint serve clean-venv
 
@@ -27,10 +39,12 @@ $(VENV)/.lock-test: requirements/lock-test.txt | $(BIN)/python
 
 $(DEMO_CORPUS)/corpus.json: | $(VENV)/.lock-runtime
 	mkdir -p $(dir $(DEMO_CORPUS))
-	$(BIN)/python -m synthesis record-corpus $(DEMO_CORPUS) --sentences-per-emotion 10 --preview
+	$(BIN)/python -m synthesis record-corpus $(DEMO_CORPUS) $(DEMO_RECORD_ARGS) --preview
 
 demo: $(VENV)/.lock-runtime $(DEMO_CORPUS)/corpus.json
 	@echo "default actor corpus: $(DEMO_CORPUS) (contact sheet: $(DEMO_CORPUS)/preview.png)"
+	$(DEMO_ENV) $(BIN)/python manage.py migrate --noinput --verbosity 0
+	$(DEMO_ENV) $(BIN)/python manage.py demo_build $(DEMO_BUILD_ARGS)
 	$(DEMO_ENV) $(BIN)/python manage.py demo_setup --base-url http://$(HOST):$(PORT)
 	$(DEMO_ENV) $(BIN)/python manage.py collectstatic --noinput --verbosity 0
 	$(DEMO_ENV) BIN=$(BIN) scripts/serve-with-worker --bind $(HOST):$(PORT) --workers 2 --access-logfile - --log-level warning

@@ -10,18 +10,24 @@ DEFAULT_SENTENCES_PER_EMOTION = 10
 DEFAULT_AAM_KIND = "full"
 
 
-def default_voice_dir() -> Path:
-    return VAR_DIR / "voices" / "default"
+def default_voice_dir(kind: str = DEFAULT_AAM_KIND) -> Path:
+    """var/voices/default for the default (full) AAM; var/voices/default-<kind> for the others."""
+    return VAR_DIR / "voices" / ("default" if kind == DEFAULT_AAM_KIND else f"default-{kind}")
 
 
-def ensure_default_voice(show_progress: bool = True) -> Path:
-    """The default voice's directory, recording the corpus, building the AAM and training as needed."""
+def default_corpus_dir() -> Path:
+    return VAR_DIR / "corpus" / "default"
+
+
+def ensure_default_voice(show_progress: bool = True, kind: str = DEFAULT_AAM_KIND) -> Path:
+    """The default voice's directory (with an AAM of ``kind``), recording the corpus, building the
+    AAM and training as needed."""
     import shutil
 
     from synthesis.errors import ModelFileError
     from synthesis.voice import load_voice
 
-    voice_dir = default_voice_dir()
+    voice_dir = default_voice_dir(kind)
     if (voice_dir / "voice.json").is_file():
         try:
             load_voice(voice_dir)
@@ -29,13 +35,13 @@ def ensure_default_voice(show_progress: bool = True) -> Path:
         except ModelFileError:
             # A cache written by an older version of this software: rebuild it.
             shutil.rmtree(voice_dir)
-            (VAR_DIR / "models" / f"default-{DEFAULT_AAM_KIND}.npz").unlink(missing_ok=True)
+            (VAR_DIR / "models" / f"default-{kind}.npz").unlink(missing_ok=True)
     from synthesis.aam import AAM, TrainingSet, save_model
     from synthesis.actor.corpus import record_corpus
     from synthesis.corpus import Corpus
     from synthesis.voice import train_voice
 
-    corpus_dir = VAR_DIR / "corpus" / "default"
+    corpus_dir = default_corpus_dir()
     if not (corpus_dir / "corpus.json").is_file():
         corpus_dir.parent.mkdir(parents=True, exist_ok=True)
         progress = None
@@ -44,10 +50,10 @@ def ensure_default_voice(show_progress: bool = True) -> Path:
 
             progress = frame_bar("recording the default actor")
         record_corpus(corpus_dir, sentences_per_emotion=DEFAULT_SENTENCES_PER_EMOTION, progress=progress, preview=True)
-    model_path = VAR_DIR / "models" / f"default-{DEFAULT_AAM_KIND}.npz"
+    model_path = VAR_DIR / "models" / f"default-{kind}.npz"
     if not model_path.is_file():
         model_path.parent.mkdir(parents=True, exist_ok=True)
-        model = AAM(DEFAULT_AAM_KIND).fit(TrainingSet.from_corpus(Corpus.open(corpus_dir)))
+        model = AAM(kind).fit(TrainingSet.from_corpus(Corpus.open(corpus_dir)))
         save_model(model, model_path)
     voice_dir.parent.mkdir(parents=True, exist_ok=True)
     train_voice(corpus_dir, model_path, voice_dir, show_progress=show_progress)

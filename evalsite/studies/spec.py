@@ -46,8 +46,10 @@ class StudyPlan:
     items: list[dict] = field(default_factory=list)
 
 
-def _stimulus_key(system: str, sentence: str, emotion: str, modality: str, role: str = "test") -> tuple:
-    return (system, sentence, emotion, modality, role)
+def _stimulus_key(
+    system: str, sentence: str, emotion: str, modality: str, role: str = "test", answer: str = ""
+) -> tuple:
+    return (system, sentence, emotion, modality, role, answer)
 
 
 class _Catalogue:
@@ -62,8 +64,11 @@ class _Catalogue:
                 stimulus.emotion,
                 stimulus.modality,
                 stimulus.role,
+                stimulus.trap_answer,
             )
             self.by_key.setdefault(key, stimulus)
+            # A trapping card is also found without naming its answer (the first one made).
+            self.by_key.setdefault(key[:5] + ("",), stimulus)
 
     def find(self, problems: list[str], where: str, ref) -> Stimulus | None:
         if not isinstance(ref, dict) or "system" not in ref:
@@ -75,12 +80,15 @@ class _Catalogue:
             str(ref.get("emotion", "")),
             str(ref.get("modality", "av")),
             str(ref.get("role", "test")),
+            str(ref.get("trap_answer", "")),
         )
         found = self.by_key.get(key)
         if found is None:
             problems.append(
                 f"{where}: no stimulus for system {key[0]!r}, sentence {key[1]!r}, emotion {key[2]!r}, "
-                f"modality {key[3]!r}" + (f", role {key[4]!r}" if key[4] != "test" else "")
+                f"modality {key[3]!r}"
+                + (f", role {key[4]!r}" if key[4] != "test" else "")
+                + (f", trap_answer {key[5]!r}" if key[5] else "")
             )
         return found
 

@@ -24,8 +24,10 @@ def test_demo_setup_creates_admin_once_and_prints_urls(tmp_path):
         "-v",
         "0",
         "-c",
-        "from django.contrib.auth import authenticate;"
-        f"u = authenticate(username='admin', password='{password}'); print(u.is_staff, u.is_superuser)",
+        # (authenticate() needs a request once django-axes guards the logins.)
+        "from django.contrib.auth import get_user_model;"
+        "u = get_user_model().objects.get(username='admin');"
+        f"print(u.check_password('{password}') and u.is_staff, u.is_superuser)",
         env=env,
     )
     assert check.stdout.split() == ["True", "True"]
@@ -80,3 +82,18 @@ def test_site_serves_admin_login_and_healthz_under_gunicorn(tmp_path, unused_tcp
     finally:
         server.terminate()
         server.wait(timeout=10)
+
+
+@pytest.mark.django_db
+def test_demo_build_is_idempotent(small_corpus, small_voice, media_root):
+    from evalsite.core.demo import demo_stimuli, demo_studies
+    from evalsite.studies.models import Stimulus, Study
+
+    voices = dict.fromkeys(("base", "decomp", "regions", "full"), small_voice)
+    first = demo_stimuli(corpus_dir=small_corpus[0], voices=voices, size=64)
+    n = Stimulus.objects.count()
+    assert first["stimuli_made"] == n > 0
+    demo_studies(first["sentences"])
+    again = demo_stimuli(corpus_dir=small_corpus[0], voices=voices, size=64)
+    demo_studies(again["sentences"])
+    assert again["stimuli_made"] == 0 and Stimulus.objects.count() == n and Study.objects.count() == 3

@@ -61,4 +61,11 @@ class Command(BaseCommand):
         studies = list(study_model.objects.order_by("slug"))
         if not studies:
             return ["  participant links: none yet (no studies have been set up)"]
-        return [f"  participant: {base_url}/s/{study.slug}/   ({study.title})" for study in studies]
+        lines = []
+        for study in studies:
+            lines += [
+                f"  study {study.slug}: {study.title}",
+                f"    participant link: {base_url}/s/{study.slug}/?participant=YOUR-ID",
+                f"    results (staff):  {base_url}/studies/{study.slug}/results/",
+            ]
+        return lines
