@@ -22,7 +22,7 @@ endif
 DEMO_CORPUS := $(DEMO_VAR)/corpus/default
 DEMO_ENV += VTTS_VAR_DIR=$(DEMO_VAR) EVALSITE_VAR_DIR=$(DEMO_VAR)
 
-.PHONY: demo test test-postgres lint serve clean-venv
+.PHONY: demo demo-crowd test test-postgres lint serve clean-venv
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -48,6 +48,11 @@ demo: $(VENV)/.lock-runtime $(DEMO_CORPUS)/corpus.json
 	$(DEMO_ENV) $(BIN)/python manage.py demo_setup --base-url http://$(HOST):$(PORT)
 	$(DEMO_ENV) $(BIN)/python manage.py collectstatic --noinput --verbosity 0
 	$(DEMO_ENV) BIN=$(BIN) scripts/serve-with-worker --bind $(HOST):$(PORT) --workers 2 --access-logfile - --log-level warning
+
+# Simulated participants for the running demo (make demo in another terminal), so that the results
+# pages show an analysis at once.
+demo-crowd: $(VENV)/.lock-runtime
+	$(DEMO_ENV) $(BIN)/python manage.py demo_crowd --base-url http://$(HOST):$(PORT)
 
 serve: $(VENV)/.lock-runtime
 	$(BIN)/python manage.py migrate --noinput
