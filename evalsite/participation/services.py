@@ -108,12 +108,12 @@ def _assign(session: Session, chosen: list[alloc.Fill], rng: np.random.Generator
     """Practice first, then the chosen items and the attention checks in a seeded random order
     (an attention check is never the very first rated item)."""
     study = session.study
-    is_preference = kind_of(study).name == "preference"
-    rated = [(fill.item_id, alloc.choose_swapped(fill, rng) if is_preference else False) for fill in chosen]
+    balanced = kind_of(study).counterbalanced
+    rated = [(fill.item_id, alloc.choose_swapped(fill, rng) if balanced else False) for fill in chosen]
     rated = [rated[i] for i in rng.permutation(len(rated))]
     for check in alloc.attention_items(study):
         position = int(rng.integers(1, len(rated) + 1))
-        rated.insert(position, (check.id, bool(rng.random() < 0.5) if is_preference else False))
+        rated.insert(position, (check.id, bool(rng.random() < 0.5) if balanced else False))
     practice = alloc.practice_item(study)
     if practice is not None:
         rated.insert(0, (practice.id, False))
@@ -186,7 +186,7 @@ def _replace(session: Session, study: Study, now: dt.datetime) -> None:
     chosen = alloc.choose_items(alloc.item_fills(study, now, exclude_session=session), 1, rng, exclude=mine)
     if chosen:
         last = session.assignments.order_by("-position").values_list("position", flat=True).first()
-        swapped = alloc.choose_swapped(chosen[0], rng) if kind_of(study).name == "preference" else False
+        swapped = alloc.choose_swapped(chosen[0], rng) if kind_of(study).counterbalanced else False
         Assignment.objects.create(session=session, item_id=chosen[0].item_id, position=last + 1, swapped=swapped)
 
 

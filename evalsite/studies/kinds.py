@@ -33,6 +33,8 @@ class TaskKind:
     prompt: str = ""
     # The canonical answers, as analysed; by default the on-screen values themselves.
     canonical_answers: tuple[str, ...] = ()
+    # Whether the screen order of an item's stimuli is counterbalanced across raters.
+    counterbalanced: bool = False
 
     def choice_values(self) -> list[str]:
         return [choice.value for choice in self.choices]
@@ -67,6 +69,7 @@ class PreferenceKind(TaskKind):
     )
     prompt = "Which video looks more natural? Watch both to the end, then choose."
     canonical_answers = ("first", "second", "none")
+    counterbalanced = True
 
     def canonical(self, answer: str, *, swapped: bool) -> str:
         if answer == "none":

@@ -162,7 +162,7 @@ def plan_study(spec: dict) -> StudyPlan:
     catalogue = _Catalogue()
     kind = KINDS[kind_name]
     items: list[dict] = []
-    if kind.name == "preference":
+    if len(kind.slots) == 2:  # paired kinds: one item per pair of systems
         pairs = spec.get("pairs") or [list(p) for p in itertools.combinations(systems, 2)]
         for pair in pairs:
             if not (isinstance(pair, list) and len(pair) == 2 and all(p in systems for p in pair)):
@@ -220,10 +220,17 @@ def _item(first, second, sentence, emotion, condition, target, role=Item.Role.TE
     }
 
 
+def _check_item(first, second, role, expected) -> dict:
+    """An unrated item (practice, gold, trap): its emotion and condition are its stimulus's."""
+    return _item(
+        first, second, None, first.emotion if first else "", first.modality if first else "av", 0, role, expected
+    )
+
+
 def _attention_items(spec: dict, kind, catalogue: _Catalogue, problems: list[str]) -> list[dict]:
     """The practice item, gold items (known answers) and trapping items (a card in the clip)."""
     out: list[dict] = []
-    paired = kind.name == "preference"
+    paired = len(kind.slots) == 2
 
     def stimuli(where: str, entry) -> tuple:
         if not isinstance(entry, dict):
@@ -238,35 +245,14 @@ def _attention_items(spec: dict, kind, catalogue: _Catalogue, problems: list[str
 
     if "practice" in spec:
         first, second = stimuli("practice", spec["practice"])
-        out.append(
-            _item(
-                first,
-                second,
-                None,
-                first.emotion if first else "",
-                first.modality if first else "av",
-                0,
-                Item.Role.PRACTICE,
-            )
-        )
+        out.append(_check_item(first, second, Item.Role.PRACTICE, None))
     for i, entry in enumerate(spec.get("gold", [])):
         first, second = stimuli(f"gold[{i}]", entry)
         expected = entry.get("expected") if isinstance(entry, dict) else None
         valid = kind.all_canonical_answers()
         if not isinstance(expected, list) or not expected or not all(e in valid for e in expected):
             problems.append(f"gold[{i}]: 'expected' must be a list of answers among {', '.join(valid)}")
-        out.append(
-            _item(
-                first,
-                second,
-                None,
-                first.emotion if first else "",
-                first.modality if first else "av",
-                0,
-                Item.Role.GOLD,
-                expected,
-            )
-        )
+        out.append(_check_item(first, second, Item.Role.GOLD, expected))
     for i, entry in enumerate(spec.get("traps", [])):
         first, second = stimuli(f"traps[{i}]", entry)
         if first is not None and first.role != Stimulus.Role.TRAP:
@@ -277,18 +263,7 @@ def _attention_items(spec: dict, kind, catalogue: _Catalogue, problems: list[str
             problems.append(
                 f"traps[{i}]: the card asks for {first.trap_answer!r}, not an answer of a {kind.name} study"
             )
-        out.append(
-            _item(
-                first,
-                second,
-                None,
-                first.emotion if first else "",
-                first.modality if first else "av",
-                0,
-                Item.Role.TRAP,
-                expected,
-            )
-        )
+        out.append(_check_item(first, second, Item.Role.TRAP, expected))
     return out
 
 
