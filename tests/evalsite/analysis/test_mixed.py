@@ -57,3 +57,22 @@ def test_no_rater_variance_is_estimated_as_none(rng):
     fit = fit_crossed(y, np.eye(2)[system], rng.integers(0, 30, n), rng.integers(0, 5, n))
     assert fit.var_rater < 0.05 and fit.var_sentence < 0.05
     assert_allclose(fit.beta, [y[system == 0].mean(), y[system == 1].mean()], atol=0.02)
+
+
+def test_system_effect_intervals_cover_about_95_percent(rng):
+    """Simulated realism studies with rater and sentence effects: the share of the Wald 95%
+    intervals of a system's effect that contain its true mean."""
+    true_means = np.array([3.0, 3.5])
+    hits, n_studies = 0, 200
+    for _ in range(n_studies):
+        n_raters, n_sentences = 30, 6
+        u_r, u_s = rng.normal(0, 0.5, n_raters), rng.normal(0, 0.3, n_sentences)
+        rater = np.repeat(np.arange(n_raters), n_sentences * 2)
+        sentence = np.tile(np.repeat(np.arange(n_sentences), 2), n_raters)
+        system = np.tile([0, 1], n_raters * n_sentences)
+        y = true_means[system] + u_r[rater] + u_s[sentence] + rng.normal(0, 0.7, len(system))
+        fit = fit_crossed(y, np.eye(2)[system], rater, sentence)
+        se = np.sqrt(fit.cov_beta[0, 0])
+        hits += abs(fit.beta[0] - true_means[0]) <= 1.96 * se
+    # Six sentences make the sentence variance uncertain, so a little under 95% is expected.
+    assert 0.90 <= hits / n_studies <= 0.98, hits / n_studies
