@@ -13,6 +13,8 @@ from evalsite.studies.models import Item
 
 
 def session_by_token(token: str) -> Session | None:
+    if "\x00" in token or len(token) > 64:  # never a token; PostgreSQL refuses NUL in text
+        return None
     return Session.objects.select_related("study").filter(token=token).first()
 
 

@@ -57,7 +57,7 @@ def session_start(
     Raises ``Conflict`` for a second participation, a closed or a full study.
     """
     now = _now(now)
-    if not isinstance(participant_id, str) or not participant_id.strip():
+    if not isinstance(participant_id, str) or not participant_id.strip() or "\x00" in participant_id:
         raise BadRequest("participant_id must be a non-empty string", code="invalid_participant")
     participant_id = participant_id.strip()
     if len(participant_id) > MAX_PARTICIPANT_ID:
@@ -65,7 +65,9 @@ def session_start(
     if not isinstance(consent, bool):
         raise BadRequest("consent must be true or false", code="invalid_consent")
     platform = platform or {}
-    if not isinstance(platform, dict) or not all(isinstance(v, str | int) for v in platform.values()):
+    if not isinstance(platform, dict) or not all(
+        isinstance(v, str | int) and "\x00" not in str(k) + str(v) for k, v in platform.items()
+    ):
         raise BadRequest("platform must be an object of strings", code="invalid_platform")
     with transaction.atomic():
         study = _lock_study(study)
@@ -347,7 +349,8 @@ def playback_event_record(*, session: Session, item, slot, event, detail, now: d
     """Log what the browser reported about playback (errors above all)."""
     if event not in PLAYBACK_EVENTS:
         raise BadRequest(f"event {event!r} is not one of {', '.join(PLAYBACK_EVENTS)}", code="invalid_event")
-    if not isinstance(detail, str) or not isinstance(slot, str) or len(slot) > 10:
+    # (PostgreSQL text cannot hold NUL characters; they are refused here, not failed on there.)
+    if not isinstance(detail, str) or not isinstance(slot, str) or len(slot) > 10 or "\x00" in detail + slot:
         raise BadRequest("slot and detail must be strings", code="invalid_event")
     item_obj = None
     if item is not None:

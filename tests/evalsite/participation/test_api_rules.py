@@ -224,3 +224,12 @@ def test_unknown_api_paths_are_json_404(client):
     answer = client.get("/api/v1/studies/no%20such/sessions")
     assert_error(answer, 404, "not_found")
     assert client.get("/no-such-page/").status_code == 404
+
+
+def test_nul_characters_are_refused_not_failed_on(client, study):
+    # PostgreSQL cannot store NUL in text: the API must refuse it before the database fails.
+    assert_error(client.get("/api/v1/sessions/ab%00cd/next"), 404, "unknown_session")
+    body = {"participant_id": "p\x00q", "consent": True}
+    assert_error(post(client, f"/api/v1/studies/{study.slug}/sessions", body), 400, "invalid_participant")
+    body = {"participant_id": "p2", "consent": True, "platform": {"STUDY_ID": "a\x00"}}
+    assert_error(post(client, f"/api/v1/studies/{study.slug}/sessions", body), 400, "invalid_platform")

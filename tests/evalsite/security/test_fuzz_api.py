@@ -14,6 +14,21 @@ from tests.evalsite.factories import bare_stimuli, create_study
 schema = schemathesis.openapi.from_wsgi("/api/v1/openapi.json", get_wsgi_application())
 
 
+@pytest.fixture(autouse=True)
+def keep_the_test_connection():
+    """The WSGI handler closes a connection after a request that raised a database error (as it
+    should in production); inside a test transaction that would end the test's connection, so the
+    signal is held off here as Django's own test client does."""
+    from django.core.signals import request_finished, request_started
+    from django.db import close_old_connections
+
+    request_started.disconnect(close_old_connections)
+    request_finished.disconnect(close_old_connections)
+    yield
+    request_started.connect(close_old_connections)
+    request_finished.connect(close_old_connections)
+
+
 @pytest.fixture
 def live_session(db):
     """A real study and session, so that generated requests also reach the deeper checks."""
