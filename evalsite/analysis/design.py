@@ -104,7 +104,7 @@ def simulate_raters(study, behaviour: dict, n_raters: int, *, seed: int = 0) -> 
             slots = kind_of(study).slot_stimuli(item, swapped=current.swapped)
             played = {slot: stimulus.duration for slot, stimulus in slots}
             now += dt.timedelta(seconds=max(s.duration for _, s in slots) + 2)
-            answer = _simulated_answer(kind, behaviour, item, current.swapped, careless, rng)
+            answer = simulated_answer(kind, behaviour, item, current.swapped, careless, rng)
             services.response_record(
                 session=session, item=item.pk, answer=answer, response_ms=2000, played=played, now=now
             )
@@ -113,7 +113,9 @@ def simulate_raters(study, behaviour: dict, n_raters: int, *, seed: int = 0) -> 
     return outcome
 
 
-def _simulated_answer(kind: str, behaviour: dict, item, swapped: bool, careless: bool, rng) -> str:
+def simulated_answer(kind: str, behaviour: dict, item, swapped: bool, careless: bool, rng) -> str:
+    """What a simulated rater of ``behaviour`` answers on screen for ``item`` (shown ``swapped``):
+    attention checks passed unless ``careless``, which answers at random."""
     choices = [c.value for c in kind_of(kind).choices]
     if careless:
         return str(rng.choice(choices))

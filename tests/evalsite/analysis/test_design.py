@@ -94,3 +94,15 @@ def test_design_page(client, django_user_model):
     assert results_build(copy)["emotion"]["conditions"]["av"]["recognition"]["rate"] == 1.0
     refused = client.post(f"/studies/{study.slug}/design/", {"raters": "5", "behaviour": "{oops"})
     assert refused.status_code == 200 and "Dry run not started" in refused.content.decode()
+
+
+def test_simulated_realism_answers_follow_the_stated_means():
+    # The behaviour demo_crowd gives its participants: a rounded, clipped normal around each mean.
+    from types import SimpleNamespace
+
+    rng = np.random.default_rng(0)
+    item = SimpleNamespace(expected=[], first=SimpleNamespace(system=SimpleNamespace(slug="original")))
+    behaviour = {"means": {"original": 4.4}, "sd": 0.9}
+    answers = [int(design.simulated_answer("realism", behaviour, item, False, False, rng)) for _ in range(4000)]
+    clipped = np.clip(np.round(np.random.default_rng(1).normal(4.4, 0.9, 400_000)), 1, 5).mean()
+    assert np.mean(answers) == pytest.approx(clipped, abs=0.05) and set(answers) <= {1, 2, 3, 4, 5}

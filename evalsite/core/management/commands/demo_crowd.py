@@ -19,7 +19,7 @@ import numpy as np
 from django.core.management.base import BaseCommand, CommandError
 from tqdm import tqdm
 
-from evalsite.analysis.design import _simulated_answer
+from evalsite.analysis.design import simulated_answer
 from evalsite.participation.models import Assignment
 from evalsite.studies.models import Item, Study
 
@@ -63,7 +63,7 @@ def play(base: str, study: Study, number: int, careless: float, progress) -> str
         shown = body["item"]
         item = Item.objects.select_related("first__system", "second__system").get(pk=shown["id"])
         swapped = Assignment.objects.get(session__token=token, item=item).swapped
-        answer = _simulated_answer(study.kind, BEHAVIOUR[study.kind], item, swapped, is_careless, rng)
+        answer = simulated_answer(study.kind, BEHAVIOUR[study.kind], item, swapped, is_careless, rng)
         durations = {s["slot"]: s["duration"] for s in shown["stimuli"]}
         time.sleep(max(durations.values()) + 0.05)  # the server refuses answers sooner than the clip
         _call(
