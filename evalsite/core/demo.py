@@ -13,8 +13,8 @@ from pathlib import Path
 
 from django.db import transaction
 
-from evalsite.studies.jobs import SUFFIX, trap_stimuli_create
-from evalsite.studies.models import Sentence, Stimulus, Study, System
+from evalsite.studies.jobs import stimuli_synthesize, stimulus_exists, trap_stimuli_create
+from evalsite.studies.models import Stimulus, Study, System
 from evalsite.studies.services import sentence_get_or_create, stimulus_create, study_create
 from evalsite.studies.spec import plan_study
 from synthesis import EMOTIONS
@@ -26,12 +26,6 @@ CODES = {
     "realism": {"completed": "REAL-DONE", "failed_attention": "REAL-ATTN", "no_consent": "REAL-NOCON"},
     "emotion-recognition": {"completed": "EMO-DONE", "failed_attention": "EMO-ATTN", "no_consent": "EMO-NOCON"},
 }
-
-
-def _exists(system: System, sentence: Sentence, emotion: str, modality: str) -> bool:
-    return Stimulus.objects.filter(
-        system=system, sentence=sentence, emotion=emotion, modality=modality, role="test"
-    ).exists()
 
 
 def _strip_audio(source: Path, target: Path) -> None:
@@ -47,7 +41,6 @@ def _strip_audio(source: Path, target: Path) -> None:
 def demo_stimuli(*, corpus_dir: Path, voices: dict[str, Path], size: int = 256, progress=None) -> dict:
     """Synthesize and import every stimulus the demo studies need; returns how many were made."""
     from synthesis.corpus import Corpus
-    from synthesis.output import write_synthesis
     from synthesis.voice import Synthesizer
 
     corpus = Corpus.open(corpus_dir)
@@ -66,7 +59,7 @@ def demo_stimuli(*, corpus_dir: Path, voices: dict[str, Path], size: int = 256, 
             video = corpus.root / clip["video"]
             sources = {"av": video, "audio": corpus.root / clip["audio"]}
             for modality in ("av", "video", "audio"):
-                if _exists(original, sentence, clip["emotion"], modality):
+                if stimulus_exists(system=original, sentence=sentence, emotion=clip["emotion"], modality=modality):
                     continue
                 path = sources.get(modality)
                 if modality == "video":
@@ -85,16 +78,17 @@ def demo_stimuli(*, corpus_dir: Path, voices: dict[str, Path], size: int = 256, 
             modalities = ("av", "video", "audio") if kind == RECOGNITION_SYSTEM else ("av", "video")
             for sentence in sentences.values():
                 for emotion in EMOTIONS:
-                    missing = [m for m in modalities if not _exists(system, sentence, emotion, m)]
-                    if missing:
-                        result = synthesizer.synthesize(sentence.text, {emotion: 1.0}, size=size)
-                        for modality in missing:
-                            path = scratch / f"clip{SUFFIX[modality]}"
-                            write_synthesis(result, path, modality)
-                            stimulus_create(
-                                path=path, system=system, sentence=sentence, emotion=emotion, modality=modality
-                            )
-                            made += 1
+                    made += len(
+                        stimuli_synthesize(
+                            synthesizer=synthesizer,
+                            system=system,
+                            sentence=sentence,
+                            emotion=emotion,
+                            modalities=modalities,
+                            size=size,
+                            scratch=scratch,
+                        )
+                    )
                     if progress is not None:
                         progress.update(1)
     if not Stimulus.objects.filter(system__slug="attention-cards").exists():

@@ -68,9 +68,35 @@ def voice_for(system: System):
     return ensure_default_voice(show_progress=False)
 
 
+def stimulus_exists(*, system: System, sentence: Sentence, emotion: str, modality: str) -> bool:
+    return Stimulus.objects.filter(
+        system=system, sentence=sentence, emotion=emotion, modality=modality, role=Stimulus.Role.TEST
+    ).exists()
+
+
+def stimuli_synthesize(
+    *, synthesizer, system: System, sentence: Sentence, emotion: str, modalities, size: int, scratch: Path
+) -> list[Stimulus]:
+    """Store ``sentence`` in ``emotion`` in each of ``modalities`` that has no stimulus yet,
+    synthesizing it once for all of them."""
+    from synthesis.output import write_synthesis
+
+    missing = [
+        m for m in modalities if not stimulus_exists(system=system, sentence=sentence, emotion=emotion, modality=m)
+    ]
+    if not missing:
+        return []
+    result = synthesizer.synthesize(sentence.text, {emotion: 1.0}, size=size)
+    made = []
+    for modality in missing:
+        path = Path(scratch) / f"clip{SUFFIX[modality]}"
+        write_synthesis(result, path, modality)
+        made.append(stimulus_create(path=path, system=system, sentence=sentence, emotion=emotion, modality=modality))
+    return made
+
+
 def synthesis_job_run(job: SynthesisJob, progress=None) -> SynthesisJob:
     """Render every (sentence, emotion, modality) of the job that has no stimulus yet."""
-    from synthesis.output import write_synthesis
     from synthesis.voice import Synthesizer
 
     job.status, job.done, job.message = SynthesisJob.Status.RUNNING, 0, ""
@@ -80,27 +106,19 @@ def synthesis_job_run(job: SynthesisJob, progress=None) -> SynthesisJob:
         with tempfile.TemporaryDirectory() as scratch:
             for sentence in job.sentences.order_by("key"):
                 for emotion in job.emotions:
-                    result = None
-                    for modality in job.modalities:
-                        exists = Stimulus.objects.filter(
-                            system=job.system,
-                            sentence=sentence,
-                            emotion=emotion,
-                            modality=modality,
-                            role=Stimulus.Role.TEST,
-                        ).exists()
-                        if not exists:
-                            if result is None:
-                                result = synthesizer.synthesize(sentence.text, {emotion: 1.0}, size=job.size)
-                            path = Path(scratch) / f"clip{SUFFIX[modality]}"
-                            write_synthesis(result, path, modality)
-                            stimulus_create(
-                                path=path, system=job.system, sentence=sentence, emotion=emotion, modality=modality
-                            )
-                        job.done += 1
-                        job.save(update_fields=["done"])
-                        if progress is not None:
-                            progress.update(1)
+                    stimuli_synthesize(
+                        synthesizer=synthesizer,
+                        system=job.system,
+                        sentence=sentence,
+                        emotion=emotion,
+                        modalities=job.modalities,
+                        size=job.size,
+                        scratch=Path(scratch),
+                    )
+                    job.done += len(job.modalities)
+                    job.save(update_fields=["done"])
+                    if progress is not None:
+                        progress.update(len(job.modalities))
         job.status = SynthesisJob.Status.DONE
     except Exception as error:  # the job records why it stopped; the worker carries on
         job.status, job.message = SynthesisJob.Status.FAILED, f"{type(error).__name__}: {error}"
