@@ -7,6 +7,7 @@ import pytest
 
 from evalsite.core.demo import demo_stimuli, demo_studies
 from evalsite.studies.models import Item, Stimulus
+from tests.e2e.participant import play_all, wait_for_new_item, wait_until_answerable
 
 pytestmark = [pytest.mark.browser, pytest.mark.django_db(transaction=True)]
 
@@ -36,19 +37,11 @@ def test_the_demo_builds_the_three_studies_and_a_participant_finishes_one(demo, 
     page.click("#start")
     shown = None
     for _ in range(40):
-        page.wait_for_function(
-            "prev => !document.querySelector('#done').hidden || "
-            "(!document.querySelector('#task').hidden && document.querySelector('#task').dataset.item !== prev)",
-            arg=shown or "",
-            timeout=20000,
-        )
-        if page.locator("#done").is_visible():
+        shown = wait_for_new_item(page, shown, timeout=20000)
+        if shown is None:
             break
-        shown = page.locator("#task").get_attribute("data-item")
-        page.evaluate("document.querySelectorAll('#stimuli video, #stimuli audio').forEach(m => m.play())")
-        page.wait_for_function(
-            "[...document.querySelectorAll('#choices button')].every(b => !b.disabled)", timeout=20000
-        )
+        play_all(page)
+        wait_until_answerable(page, timeout=20000)
         if shown and page.locator("#practice-badge").is_hidden() and not (screenshot_dir / "demo-realism.png").exists():
             page.screenshot(path=str(screenshot_dir / "demo-realism.png"), full_page=True)
         # An attentive participant: the trapping card says "please answer 1"; the rest get a 4.

@@ -5,24 +5,11 @@ from __future__ import annotations
 import pytest
 
 from evalsite.participation.models import PlaybackEvent, Response, Session
+from tests.e2e.participant import play_all, wait_for_new_item, wait_until_answerable
 from tests.evalsite.factories import add_stimuli, create_study
 
 pytestmark = [pytest.mark.browser, pytest.mark.django_db(transaction=True)]
 EMOTIONS = ["neutral", "tender", "angry", "afraid", "happy", "sad"]
-
-
-def play_all(page):
-    page.evaluate("document.querySelectorAll('#stimuli video, #stimuli audio').forEach(m => m.play())")
-
-
-def wait_for_new_item(page, previous: str | None) -> str | None:
-    """Wait until the page shows an item other than ``previous`` (its id), or the completion."""
-    page.wait_for_function(
-        "prev => !document.querySelector('#done').hidden || "
-        "(!document.querySelector('#task').hidden && document.querySelector('#task').dataset.item !== prev)",
-        arg=previous or "",
-    )
-    return None if page.locator("#done").is_visible() else page.locator("#task").get_attribute("data-item")
 
 
 def answer_items(page, choose, screenshot=None, practice=False):
@@ -35,9 +22,7 @@ def answer_items(page, choose, screenshot=None, practice=False):
         buttons = page.locator("#choices button")
         assert buttons.count() > 0 and all(buttons.nth(i).is_disabled() for i in range(buttons.count()))
         play_all(page)
-        page.wait_for_function(
-            "[...document.querySelectorAll('#choices button')].every(b => !b.disabled)", timeout=15000
-        )
+        wait_until_answerable(page)
         # Only the practice item (first, when the study has one) carries the badge.
         assert page.locator("#practice-badge").is_visible() == (practice and index == 0)
         if screenshot and index == 1:
@@ -103,9 +88,7 @@ def test_realism_with_keyboard_and_generic_redirect(page, live_server, clip_libr
         page.keyboard.press("4")  # locked: nothing happens
         assert Response.objects.count() == i
         play_all(page)
-        page.wait_for_function(
-            "[...document.querySelectorAll('#choices button')].every(b => !b.disabled)", timeout=15000
-        )
+        wait_until_answerable(page)
         if i == 0:
             page.screenshot(path=str(screenshot_dir / "task-realism.png"), full_page=True)
             page.locator("#choices button[data-value='4']").click()
@@ -161,7 +144,7 @@ def test_a_reload_resumes_the_session(page, live_server, clip_library, media_roo
     enter(page, live_server, study, pid="reloader")
     page.wait_for_function("document.querySelectorAll('#choices button').length == 5")
     play_all(page)
-    page.wait_for_function("[...document.querySelectorAll('#choices button')].every(b => !b.disabled)", timeout=15000)
+    wait_until_answerable(page)
     page.keyboard.press("2")
     page.wait_for_function("document.querySelector('.progress-text').textContent.startsWith('1 of')")
     page.reload()

@@ -1,0 +1,23 @@
+"""Playing a participant in the browser: shared by the browser tests."""
+
+from __future__ import annotations
+
+
+def play_all(page):
+    page.evaluate("document.querySelectorAll('#stimuli video, #stimuli audio').forEach(m => m.play())")
+
+
+def wait_for_new_item(page, previous: str | None, timeout: float = 30000) -> str | None:
+    """Wait until the page shows an item other than ``previous`` (its id), or the completion."""
+    page.wait_for_function(
+        "prev => !document.querySelector('#done').hidden || "
+        "(!document.querySelector('#task').hidden && document.querySelector('#task').dataset.item !== prev)",
+        arg=previous or "",
+        timeout=timeout,
+    )
+    return None if page.locator("#done").is_visible() else page.locator("#task").get_attribute("data-item")
+
+
+def wait_until_answerable(page, timeout: float = 15000) -> None:
+    """Wait until every answer button is enabled (all clips have played to the end)."""
+    page.wait_for_function("[...document.querySelectorAll('#choices button')].every(b => !b.disabled)", timeout=timeout)
