@@ -308,7 +308,8 @@ def main() -> None:
             events.append(f"gunicorn serving again at {time.perf_counter() - start:.1f} s")
         if args.restart_database_at is not None and args.database == "postgres":
             await asyncio.sleep(args.restart_database_at)
-            pgdata = ROOT / "var" / "pg"
+            where = [str(ROOT / "scripts" / "ensure-postgres"), "dir"]
+            pgdata = Path(subprocess.run(where, capture_output=True, text=True, check=True).stdout.strip())
             pg_ctl = sorted(Path("/usr/lib/postgresql").glob("*/bin/pg_ctl"))[-1]
             # -l: the restarted server must not inherit (and hold open) this process's pipes.
             restart = [str(pg_ctl), "-D", str(pgdata), "-l", str(pgdata / "server.log"), "-m", "fast", "-w", "restart"]
