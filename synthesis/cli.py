@@ -18,6 +18,8 @@ COMMANDS: dict[str, str] = {
     "record-corpus": "synthesis.commands.record_corpus",
     "build-aam": "synthesis.commands.build_aam",
     "reconstruction": "synthesis.commands.reconstruction",
+    "track": "synthesis.commands.track",
+    "import-recording": "synthesis.commands.import_recording",
     "train": "synthesis.commands.train",
     "say": "synthesis.commands.say",
 }

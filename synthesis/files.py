@@ -6,6 +6,7 @@ complete, so an interrupted or failed run leaves nothing under the requested nam
 
 from __future__ import annotations
 
+import os
 import shutil
 import tempfile
 from collections.abc import Iterator
@@ -63,3 +64,20 @@ def check_format(meta: dict, *, source: Path | str, expected: str, versions: set
         raise ModelFileError(
             f"{source} has format version {meta.get('version')!r}; this software reads version {readable}: {remedy}"
         )
+
+
+def write_npz(path: Path, arrays: dict) -> None:
+    """Write ``arrays`` as an uncompressed ``.npz`` (no pickle) to a temporary file beside
+    ``path``, then rename it into place."""
+    import numpy as np
+
+    path = Path(path)
+    check_parent(path)
+    fd, temporary = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".partial", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as handle:
+            np.savez(handle, **arrays)
+        os.replace(temporary, path)
+    except BaseException:
+        Path(temporary).unlink(missing_ok=True)
+        raise

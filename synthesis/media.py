@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import wave
-from collections.abc import Iterable
+from collections.abc import Iterable, Iterator
 from pathlib import Path
 
 import numpy as np
@@ -176,15 +176,72 @@ def probe_media(path: Path) -> dict:
 
 def read_video(path: Path) -> np.ndarray:
     """All frames of a video: ndarray of shape (n_frames, height, width, 3), uint8 RGB."""
+    _, frames = stream_video(path)
+    frames = list(frames)
+    if not frames:
+        raise ValueError(f"{path}: has no video frames")
+    return np.stack(frames)
+
+
+def stream_video(path: Path) -> tuple[dict, Iterator[np.ndarray]]:
+    """A video's properties and its frames one at a time (uint8 RGB, (height, width, 3)).
+
+    Returns
+    -------
+    info : dict
+        ``fps`` (float), ``size`` ((width, height)) and ``frames`` (an estimate from the duration).
+    frames : iterator of ndarray
+    """
     import imageio_ffmpeg
 
     try:
         reader = imageio_ffmpeg.read_frames(str(path))
         meta = next(reader)
-    except (OSError, StopIteration) as error:
+    except (OSError, StopIteration, RuntimeError) as error:
         raise ValueError(f"{path}: cannot be read as a video ({str(error).splitlines()[0]})") from error
     width, height = meta["size"]
-    frames = [np.frombuffer(frame, np.uint8).reshape(height, width, 3) for frame in reader]
-    if not frames:
-        raise ValueError(f"{path}: has no video frames")
-    return np.stack(frames)
+    fps = float(meta.get("fps") or 0)
+    if fps <= 0:
+        reader.close()
+        raise ValueError(f"{path}: has no frame rate")
+    info = {"fps": fps, "size": (width, height), "frames": int(round(float(meta.get("duration") or 0) * fps))}
+
+    def frames() -> Iterator[np.ndarray]:
+        try:
+            for frame in reader:
+                yield np.frombuffer(frame, np.uint8).reshape(height, width, 3)
+        finally:
+            reader.close()
+
+    return info, frames()
+
+
+def read_audio(path: Path, sample_rate: int = 16000) -> np.ndarray:
+    """The first audio track of a media file, mono at ``sample_rate``: ndarray (n,), int16.
+
+    Raises ValueError when the file has no audio.
+    """
+    import subprocess
+
+    import imageio_ffmpeg
+
+    command = [
+        imageio_ffmpeg.get_ffmpeg_exe(),
+        "-v",
+        "error",
+        "-i",
+        str(path),
+        "-vn",
+        "-ac",
+        "1",
+        "-ar",
+        str(sample_rate),
+        "-f",
+        "s16le",
+        "-",
+    ]
+    result = subprocess.run(command, capture_output=True, check=False)
+    if result.returncode != 0 or not result.stdout:
+        reason = result.stderr.decode(errors="replace").strip().splitlines()
+        raise ValueError(f"{path}: has no readable audio track ({reason[-1] if reason else 'empty'})")
+    return np.frombuffer(result.stdout, np.int16).copy()

@@ -7,8 +7,6 @@ is damaged, or was written by an incompatible version is refused with a message 
 from __future__ import annotations
 
 import json
-import os
-import tempfile
 import zipfile
 from pathlib import Path
 
@@ -21,7 +19,7 @@ from synthesis.aam.model import AAM, OPENINGS, joint_encoder
 from synthesis.aam.reference import ReferenceFrame
 from synthesis.aam.teeth import StaticTeeth
 from synthesis.errors import ModelFileError, UsageError
-from synthesis.files import check_format, check_parent
+from synthesis.files import check_format, write_npz
 from synthesis.geometry import triangles_inside
 
 FORMAT = "vtts-aam"
@@ -81,15 +79,7 @@ def save_model(model: AAM, path: Path) -> None:
         meta["teeth_anchor_vertices"] = [int(v) for v in teeth.anchor_vertices]
         meta["teeth_lips_inner"] = [int(v) for v in teeth.lips_inner]
     arrays[META_KEY] = np.array(json.dumps(meta))
-    check_parent(path)
-    fd, temporary = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".partial", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as handle:
-            np.savez(handle, **arrays)
-        os.replace(temporary, path)
-    except BaseException:
-        Path(temporary).unlink(missing_ok=True)
-        raise
+    write_npz(path, arrays)
 
 
 def load_model(path: Path) -> AAM:

@@ -161,7 +161,11 @@ class AAM:
             ("blink", data.blink, self.n_blink, LAPLACIAN),
         ):
             if clip is None:
-                raise ValueError(f"a {self.kind} model needs the corpus's {name} clip")
+                clip_kind = "rotation" if name == "pose" else "blink"
+                raise ValueError(
+                    f"a {self.kind} model needs the corpus's {clip_kind} clip for its {name} modes: build it from "
+                    "a corpus that has one, or use --kind base"
+                )
             clip_shapes, clip_apps = self._normalise(clip)
             s_clip = clip_shapes - self.mean_shape_.ravel()
             a_clip = clip_apps - self.mean_appearance_

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -78,6 +79,59 @@ class TrainingSet:
             return _gather(corpus, [(clip, i) for i in range(0, clip["frames"], clip_stride)])
 
         return cls(frames, whole("rotation"), whole("blink"), corpus.groups, face, corpus.extension_points)
+
+    @classmethod
+    def from_labelled(cls, images: list[np.ndarray], landmarks: list[np.ndarray], scheme) -> TrainingSet:
+        """Hand-labelled frames of one recording, without rotation or blink clips.
+
+        Parameters
+        ----------
+        images : list of ndarray of shape (H, W, 3), uint8 RGB, all of one size
+        landmarks : list of ndarray of shape (n_points, 2)
+        scheme : PointScheme
+            The labels' scheme (synthesis.pointsets).
+        """
+        sizes = {image.shape[:2] for image in images}
+        if len(sizes) > 1:
+            listed = ", ".join(f"{w}x{h}" for h, w in sorted(sizes))
+            raise UsageError(f"the labelled images differ in size ({listed}): use frames of one recording")
+        face = np.array(sorted(i for g in scheme.face_groups for i in scheme.groups[g]))
+        extension = np.array(sorted(i for g in scheme.extension_groups for i in scheme.groups[g]), int)
+        frames = Sample(np.stack(images).astype(np.uint8), np.stack(landmarks).astype(float))
+        return cls(frames, None, None, scheme.groups, face, extension)
+
+    @classmethod
+    def from_images(cls, directory) -> TrainingSet:
+        """Image files (PNG or JPEG) with an iBUG ``.pts`` file of the same name beside each."""
+        import cv2
+
+        from synthesis.pointsets import check_point_counts, read_pts
+
+        directory = Path(directory)
+        if not directory.is_dir():
+            raise UsageError(f"--images {str(directory)!r} is not a directory")
+        paths = sorted(p for p in directory.iterdir() if p.suffix.lower() in IMAGE_SUFFIXES)
+        if not paths:
+            raise UsageError(f"--images {str(directory)!r} holds no .png or .jpg images")
+        images, shapes = [], {}
+        for path in paths:
+            pts = path.with_suffix(".pts")
+            if not pts.is_file():
+                raise UsageError(f"{path.name} has no {pts.name} beside it: label it, or move it out of {directory}")
+            image = cv2.imread(str(path), cv2.IMREAD_COLOR)
+            if image is None:
+                raise UsageError(f"{path} cannot be read as an image")
+            images.append(cv2.cvtColor(image, cv2.COLOR_BGR2RGB))
+            shapes[pts.name] = read_pts(pts)
+        scheme = check_point_counts(shapes, str(directory))
+        for (name, points), image in zip(shapes.items(), images, strict=True):
+            height, width = image.shape[:2]
+            if points.min() < -0.5 or points[:, 0].max() > width - 0.5 or points[:, 1].max() > height - 0.5:
+                raise UsageError(f"{name} has points outside its {width}x{height} image")
+        return cls.from_labelled(images, list(shapes.values()), scheme)
+
+
+IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg")
 
 
 def farthest_point_sample(shapes: np.ndarray, n: int) -> list[int]:

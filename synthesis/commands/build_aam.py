@@ -1,4 +1,4 @@
-"""``python -m synthesis build-aam CORPUS -o MODEL.npz --kind KIND``: build an AAM."""
+"""``python -m synthesis build-aam (CORPUS | --images DIR) -o MODEL.npz --kind KIND``: build an AAM."""
 
 from __future__ import annotations
 
@@ -11,12 +11,15 @@ from synthesis.aam.model import KINDS
 def add_parser(subparsers, name: str) -> None:
     parser = subparsers.add_parser(
         name,
-        help="build an active appearance model from a corpus",
+        help="build an active appearance model from a corpus or from hand-labelled images",
         description="Build one of the paper's AAMs from a corpus: base (Cootes et al.), decomp (pose and "
-        "blink "
-        "modes), regions (upper/lower face) or full (regions + static teeth + hair, ears and neck).",
+        "blink modes), regions (upper/lower face) or full (regions + static teeth + hair, ears and neck). "
+        "With --images, build from hand-labelled frames instead: image files with iBUG .pts files beside "
+        "them (68-point iBUG or the project's 106-point scheme); such a set has no rotation or blink clip, "
+        "so it builds the base model.",
     )
-    parser.add_argument("corpus", type=Path, help="corpus directory (with corpus.json)")
+    parser.add_argument("corpus", type=Path, nargs="?", help="corpus directory (with corpus.json)")
+    parser.add_argument("--images", type=Path, help="directory of labelled images (NAME.png + NAME.pts)")
     parser.add_argument("-o", "--output", type=Path, required=True, help="model file to write (.npz)")
     parser.add_argument("--kind", choices=KINDS, default="base")
     parser.add_argument("--modes", type=int, default=17, help="number of parameters (default 17)")
@@ -24,7 +27,7 @@ def add_parser(subparsers, name: str) -> None:
         "--train-frames",
         type=int,
         default=71,
-        help="labelled frames to build from, spread over emotions and visemes (default 71)",
+        help="labelled frames to choose from a corpus, spread over emotions and visemes (default 71)",
     )
     parser.set_defaults(run=run)
 
@@ -40,8 +43,15 @@ def run(args: argparse.Namespace) -> int:
     check_parent(args.output)
     if args.modes < 1:
         raise UsageError(f"--modes {args.modes} must be >= 1")
-    corpus = Corpus.open(args.corpus)
-    data = TrainingSet.from_corpus(corpus, args.train_frames)
+    if (args.corpus is None) == (args.images is None):
+        raise UsageError("give either a CORPUS directory or --images DIR, not both and not neither")
+    if args.images is not None:
+        data = TrainingSet.from_images(args.images)
+        source = str(args.images)
+    else:
+        data = TrainingSet.from_corpus(Corpus.open(args.corpus), args.train_frames)
+        source = str(args.corpus)
+    check_enough_frames(len(data.frames), args.modes, source)
     try:
         model = AAM(args.kind, args.modes).fit(data)
     except ValueError as error:
@@ -52,3 +62,14 @@ def run(args: argparse.Namespace) -> int:
         f"{model.reference_.n_pixels} pixels, built from {len(data.frames)} frames"
     )
     return 0
+
+
+def check_enough_frames(n_frames: int, n_modes: int, source: str) -> None:
+    """PCA of n frames has at most n - 1 modes: refuse to promise more."""
+    from synthesis.errors import UsageError
+
+    if n_modes > n_frames - 1:
+        raise UsageError(
+            f"--modes {n_modes} needs at least {n_modes + 1} labelled frames but {source} has {n_frames}: "
+            f"use --modes {max(n_frames - 1, 1)} or label more frames"
+        )

@@ -20,3 +20,30 @@ def frame_bar(description: str) -> Callable[[int, int], Callable[[int], None]]:
         return tick
 
     return start
+
+
+class CountBar:
+    """A tqdm bar whose total is set when the work knows it (``start(total)``), ticked by ``tick(n)``."""
+
+    def __init__(self, description: str, unit: str):
+        self.description, self.unit, self._bar = description, unit, None
+
+    def start(self, total: int) -> None:
+        from tqdm import tqdm
+
+        self._bar = tqdm(total=total or None, unit=self.unit, desc=self.description, dynamic_ncols=True)
+
+    def tick(self, n: int) -> None:
+        if self._bar is not None:
+            self._bar.update(n)
+
+    def close(self) -> None:
+        if self._bar is not None:
+            self._bar.close()
+
+    def __enter__(self) -> CountBar:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        # Closed before an error propagates, so the error is the last line on the terminal.
+        self.close()

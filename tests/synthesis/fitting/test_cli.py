@@ -1,0 +1,172 @@
+"""``track``, ``import-recording`` and ``build-aam --images`` as a user runs them."""
+
+from __future__ import annotations
+
+import itertools
+import shutil
+
+import cv2
+import numpy as np
+import pytest
+
+from synthesis.corpus import Corpus
+from synthesis.fitting.evaluation import interocular, normalised_error
+from synthesis.fitting.trackfile import load_track
+from synthesis.pointsets import scheme_for, write_pts
+from tests.synthesis.cli_helpers import assert_usage_error
+from tests.synthesis.cli_helpers import run_cli as run
+
+
+@pytest.fixture(scope="module")
+def recording(small_corpus, tmp_path_factory):
+    """A held-out clip of the small corpus as a user's recording: its video and 6 labelled frames."""
+    corpus = Corpus.open(small_corpus[0])
+    clip = corpus.clips("speech", "test")[0]
+    root = tmp_path_factory.mktemp("recording")
+    shutil.copy(corpus.root / clip["video"], root / "video.mp4")
+    landmarks = corpus.landmarks(clip)
+    (root / "labels").mkdir()
+    labelled = np.linspace(0, clip["frames"] - 1, 6).astype(int)
+    for index in labelled:
+        write_pts(root / "labels" / f"{index}.pts", landmarks[index])
+    return root, clip, landmarks, labelled
+
+
+def test_track_builds_from_the_labelled_frames_and_tracks_the_rest(recording, tmp_path):
+    root, clip, truth, labelled = recording
+    out = tmp_path / "track.npz"
+    result = run("track", root / "video.mp4", "--labels", root / "labels", "-o", out)
+    assert result.returncode == 0, result.stderr
+    assert "6 labelled" in result.stdout and "0 lost" in result.stdout
+    track, meta = load_track(out)
+    assert meta["scheme"] == "vtts106" and meta["labelled_frames"] == [int(i) for i in labelled]
+    assert track.landmarks.shape == truth.shape and track.fps == 25.0
+    assert track.params.shape[0] == clip["frames"] and track.fit_error.shape == (clip["frames"],)
+    scheme = scheme_for(106)
+    face = sorted(i for g in scheme.face_groups for i in scheme.groups[g])
+    unlabelled = np.setdiff1d(np.arange(clip["frames"]), labelled)
+    errors = np.array(
+        [
+            normalised_error(track.landmarks[i, face], truth[i, face], interocular(truth[i], scheme.groups))
+            for i in unlabelled
+        ]
+    )
+    assert np.mean(errors <= 0.02) >= 0.98, np.sort(errors)[-3:]
+    assert [p.name for p in tmp_path.iterdir()] == ["track.npz"]  # no temporary file left
+
+
+def test_track_errors_name_the_problem(recording, tmp_path):
+    root, _, truth, _ = recording
+    out = tmp_path / "t.npz"
+    (tmp_path / "junk.mp4").write_bytes(b"not a video at all")
+    assert_usage_error(run("track", tmp_path / "junk.mp4", "--labels", root / "labels", "-o", out), "junk.mp4")
+    assert_usage_error(run("track", root / "video.mp4", "--labels", tmp_path / "none", "-o", out), "--labels")
+    mixed = tmp_path / "mixed"
+    shutil.copytree(root / "labels", mixed)
+    write_pts(mixed / "3.pts", truth[3][:68])
+    assert_usage_error(run("track", root / "video.mp4", "--labels", mixed, "-o", out), "3.pts has 68")
+    beyond = tmp_path / "beyond"
+    shutil.copytree(root / "labels", beyond)
+    write_pts(beyond / "5000.pts", truth[0])
+    assert_usage_error(run("track", root / "video.mp4", "--labels", beyond, "-o", out), "5000.pts labels frame 5000")
+    assert_usage_error(run("track", root / "video.mp4", "--labels", root / "labels", "-o", tmp_path / "t.txt"), ".npz")
+    assert not out.exists()
+
+
+def test_track_refuses_a_video_without_the_face(recording, tmp_path):
+    root, clip, _, labelled = recording
+    # The labelled frames are the real ones, every other frame is blank: the face is never found.
+    frames = np.full((clip["frames"], 160, 160, 3), 128, np.uint8)
+    from synthesis.media import read_video, write_video
+
+    real = read_video(root / "video.mp4")
+    frames[labelled] = real[labelled]
+    write_video(tmp_path / "blank.mp4", frames, 25)
+    result = run("track", tmp_path / "blank.mp4", "--labels", root / "labels", "-o", tmp_path / "t.npz")
+    assert result.returncode == 2
+    assert "no face found in" in result.stderr.strip().splitlines()[-1]
+    assert "Traceback" not in result.stderr
+    assert not (tmp_path / "t.npz").exists()
+
+
+def test_import_recording_then_build_train_and_say(recording, tmp_path):
+    root, clip, _, _ = recording
+    corpus_dir = tmp_path / "mine"
+    common = ["--labels", root / "labels", "--transcript", clip["text"]]
+    result = run("import-recording", root / "video.mp4", *common, "--emotion", "happy", "-o", corpus_dir)
+    assert result.returncode == 0, result.stderr
+    # A second take goes into the same corpus as another clip.
+    result = run("import-recording", root / "video.mp4", *common, "--emotion", "sad", "-o", corpus_dir)
+    assert result.returncode == 0, result.stderr
+    corpus = Corpus.open(corpus_dir)
+    assert [c["id"] for c in corpus.clips()] == ["happy_001", "sad_001"]
+    entry = corpus.clip("happy_001")
+    assert entry["frames"] == clip["frames"] and entry["text"] == clip["text"]
+    assert corpus.landmarks(entry).shape == (clip["frames"], 106, 2)
+    from synthesis.actor.corpus import read_labels
+    from synthesis.media import probe, read_wav
+
+    phones = read_labels(corpus.root / entry["labels"])
+    assert phones[0][1] == 0 and all(a[2] == b[1] for a, b in itertools.pairwise(phones))
+    audio, rate = read_wav(corpus.root / entry["audio"])
+    assert abs(len(audio) / rate - clip["frames"] / 25) < 1e-3
+    assert abs(phones[-1][2] - clip["frames"] / 25) < 1e-3
+    info = probe(corpus.root / entry["video"])
+    assert info["video_codec"] == "h264" and info["audio_codec"] == "aac"
+    # The rest of the pipeline works on it as on the default corpus.
+    assert run("build-aam", corpus_dir, "-o", tmp_path / "aam.npz", "--train-frames", 20).returncode == 0
+    result = run("train", corpus_dir, "--aam", tmp_path / "aam.npz", "-o", tmp_path / "voice")
+    assert result.returncode == 0, result.stderr
+    result = run("say", "Hello there.", "--emotion", "happy=1", "--voice", tmp_path / "voice", "-o", tmp_path / "h.mp4")
+    assert result.returncode == 0, result.stderr
+    assert probe(tmp_path / "h.mp4")["video_codec"] == "h264"
+
+
+def test_import_recording_refusals_leave_the_corpus_as_it_was(recording, tmp_path):
+    root = recording[0]
+    out = tmp_path / "c"
+    assert_usage_error(
+        run("import-recording", root / "video.mp4", "--labels", root / "labels", "-o", out), "--transcript is empty"
+    )
+    assert_usage_error(
+        run(
+            "import-recording",
+            root / "video.mp4",
+            "--labels",
+            root / "labels",
+            "--transcript",
+            "x",
+            "--emotion",
+            "bored",
+            "-o",
+            out,
+        ),
+        "--emotion 'bored'",
+    )
+    assert not out.exists()
+
+
+def test_build_aam_from_labelled_images(recording, tmp_path):
+    root, clip, truth, _ = recording
+    from synthesis.media import read_video
+
+    frames = read_video(root / "video.mp4")
+    images = tmp_path / "images"
+    images.mkdir()
+    for index in range(0, clip["frames"], 4):
+        cv2.imwrite(str(images / f"f{index:03d}.png"), cv2.cvtColor(frames[index], cv2.COLOR_RGB2BGR))
+        write_pts(images / f"f{index:03d}.pts", truth[index])
+    n_images = len(range(0, clip["frames"], 4))
+    result = run("build-aam", "--images", images, "-o", tmp_path / "m.npz", "--modes", 8)
+    assert result.returncode == 0, result.stderr
+    assert f"built from {n_images} frames" in result.stdout
+    assert_usage_error(
+        run("build-aam", "--images", images, "-o", tmp_path / "m2.npz", "--modes", n_images),
+        f"--modes {n_images} needs at least {n_images + 1} labelled frames",
+    )
+    assert_usage_error(
+        run("build-aam", "--images", images, "-o", tmp_path / "m2.npz", "--kind", "decomp", "--modes", 8),
+        "rotation clip",
+    )
+    (images / "f000.pts").unlink()
+    assert_usage_error(run("build-aam", "--images", images, "-o", tmp_path / "m2.npz"), "f000.png has no f000.pts")
