@@ -189,6 +189,7 @@ class Synthesizer:
         if durations not in ("audio", "model"):
             raise UsageError(f"durations={durations!r} must be 'audio' or 'model'")
         voice = self.voice
+        check_trained(voice, vector)
         lam = expression_lambda(vector, voice.stream.weights_)
         utterance = analyse(text, prosody_for(vector), lead_in=LEAD_IN)
         frames = phone_frames_from_times(utterance.phones, utterance.duration) if durations == "audio" else None
@@ -205,6 +206,18 @@ class Synthesizer:
             audio[: min(total, len(utterance.audio))] = utterance.audio[:total]
         size = size or int(voice.aam.backdrop_.shape[0])
         return Synthesis(params, audio, utterance.sample_rate, fps, utterance.phones, size, voice.aam)
+
+
+def check_trained(voice: Voice, vector: np.ndarray) -> None:
+    """Refuse weight on an emotion the voice has no training sentences in: its cluster was never
+    estimated from data (an imported corpus need not cover all six)."""
+    trained = voice.info.get("emotions_trained", list(EMOTIONS))  # voices from before this field: all six
+    untrained = [e for e, w in zip(EMOTIONS, vector, strict=True) if w != 0 and e not in trained]
+    if untrained:
+        raise UsageError(
+            f"the voice has no training sentences in {', '.join(untrained)}: give weight only to "
+            f"{', '.join(trained)}, or add recordings in those emotions and train again"
+        )
 
 
 def train_voice(
@@ -256,6 +269,7 @@ def train_voice(
         "mdl_factor": mdl_factor,
         "seconds": time.perf_counter() - start,
         "lambdas": stream.weights_.round(4).tolist(),
+        "emotions_trained": [e for e in EMOTIONS if any(c["emotion"] == e for c in sentences)],
     }
     voice = Voice(aam, stream, duration, data.inventory, corpus.fps, info)
     save_voice(voice, output)

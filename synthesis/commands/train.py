@@ -33,6 +33,7 @@ def add_parser(subparsers, name: str) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from synthesis import EMOTIONS
     from synthesis.voice import train_voice
 
     voice = train_voice(
@@ -43,4 +44,10 @@ def run(args: argparse.Namespace) -> int:
         f"wrote {args.output}: {info['sentences']} sentences, {info['phones']} phones, {info['leaves']} leaves, "
         f"{info['seconds']:.0f} s"
     )
+    untrained = [e for e in EMOTIONS if e not in info["emotions_trained"]]
+    if untrained:
+        print(
+            f"note: the corpus has no training sentences in {', '.join(untrained)}; say refuses weight on them "
+            "(add recordings with import-recording --emotion NAME and train again)"
+        )
     return 0

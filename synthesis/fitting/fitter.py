@@ -171,14 +171,17 @@ class AAMFitter:
         return shape, n_iter, cost
 
     def _refine(self, level: Level, image: np.ndarray, shape: np.ndarray, residual: float):
-        """Alternating IC iterations, each kept only if it lowers the residual."""
+        """Alternating IC iterations; a step that raises the residual is halved (twice at most)."""
         for _ in range(self.refine):
             update, _ = level.solve_alternating(level.frame.sample(image, shape).ravel())
             increment = (update @ level.shapes.basis).reshape(-1, 2)
-            candidate, _ = level.shapes.project(compose(level, shape, increment), self.limit)
-            _, cost = level.solve(level.frame.sample(image, candidate).ravel())
-            if cost > residual:
-                break
+            for step in (1.0, 0.5, 0.25):
+                candidate, _ = level.shapes.project(compose(level, shape, step * increment), self.limit)
+                _, cost = level.solve(level.frame.sample(image, candidate).ravel())
+                if cost <= residual:
+                    break
+            else:
+                return shape, residual
             shape, residual = candidate, cost
         return shape, residual
 

@@ -117,6 +117,11 @@ def test_import_recording_then_build_train_and_say(recording, tmp_path):
     assert run("build-aam", corpus_dir, "-o", tmp_path / "aam.npz", "--train-frames", 20).returncode == 0
     result = run("train", corpus_dir, "--aam", tmp_path / "aam.npz", "-o", tmp_path / "voice")
     assert result.returncode == 0, result.stderr
+    assert "no training sentences in neutral, tender, angry, afraid;" in result.stdout
+    assert_usage_error(
+        run("say", "Hi.", "--emotion", "angry=1", "--voice", tmp_path / "voice", "-o", tmp_path / "a.mp4"),
+        "no training sentences in angry",
+    )
     result = run("say", "Hello there.", "--emotion", "happy=1", "--voice", tmp_path / "voice", "-o", tmp_path / "h.mp4")
     assert result.returncode == 0, result.stderr
     assert probe(tmp_path / "h.mp4")["video_codec"] == "h264"
