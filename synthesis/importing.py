@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import json
 import os
-import shutil
 import tempfile
 from collections.abc import Callable
 from pathlib import Path
@@ -21,8 +20,9 @@ import numpy as np
 from synthesis import EMOTIONS
 from synthesis.corpus import CORPUS_FORMAT, Corpus
 from synthesis.errors import UsageError
-from synthesis.files import check_parent
+from synthesis.files import check_parent, staged_directory
 from synthesis.media import VideoWriter, read_audio, stream_video, write_wav
+from synthesis.pointsets import read_labelled_frames, scheme_for
 
 KINDS = ("speech", "rotation", "blink")
 SPLITS = ("train", "test")
@@ -55,20 +55,34 @@ def import_recording(
     existing = _existing_index(corpus_dir)
     if not Path(video).is_file():
         raise UsageError(f"video {str(video)!r} does not exist")
-    recording = track_recording(video, labels_dir, model=model, refine=refine, progress=progress, on_start=on_start)
-    track = recording.track
-    width, height = recording.size
+    # What can be checked before tracking is: the labels' scheme, the video's rate and size.
+    labels = read_labelled_frames(labels_dir)
+    scheme = scheme_for(len(next(iter(labels.values()))), source=f"the labels in {labels_dir}")
+    try:
+        info, frames = stream_video(video)
+        frames.close()
+    except ValueError as error:
+        raise UsageError(f"{error}: give a video file that ffmpeg can read") from error
+    width, height = info["size"]
     # yuv420p needs even sides: drop a last odd row or column (no landmark moves).
     size = (width - width % 2, height - height % 2)
-    index = existing or _new_index(track.fps, size, recording.scheme)
-    _check_compatible(index, track.fps, size, recording.scheme, corpus_dir)
+    index = existing or _new_index(info["fps"], size, scheme)
+    _check_compatible(index, info["fps"], size, scheme, corpus_dir)
     clip_id = _clip_id(index, kind, emotion)
-    with tempfile.TemporaryDirectory(prefix=".import-", dir=corpus_dir.parent if not existing else corpus_dir) as work:
-        work = Path(work)
-        text = transcript if kind == "speech" else ""
-        entry = _write_clip(work, video, clip_id, track, size, text, emotion, kind, split)
-        index["clips"].append(entry)
-        _commit(work, corpus_dir, index, entry, new=not existing)
+    recording = track_recording(video, labels_dir, model=model, refine=refine, progress=progress, on_start=on_start)
+    track = recording.track
+    text = transcript if kind == "speech" else ""
+    if existing is None:
+        with staged_directory(corpus_dir) as staged:
+            entry = _write_clip(staged, video, clip_id, track, size, text, emotion, kind, split)
+            index["clips"].append(entry)
+            (staged / "corpus.json").write_text(json.dumps(index, indent=1))
+    else:
+        # Hidden inside the corpus, so that moving the files in is a rename on one file system.
+        with tempfile.TemporaryDirectory(prefix=".import-", dir=corpus_dir) as work:
+            entry = _write_clip(Path(work), video, clip_id, track, size, text, emotion, kind, split)
+            index["clips"].append(entry)
+            _add_to_corpus(Path(work), corpus_dir, index)
     return entry
 
 
@@ -212,22 +226,8 @@ def write_phone_labels(path: Path, transcript: str, audio: np.ndarray, sample_ra
     return phones
 
 
-def _commit(work: Path, corpus_dir: Path, index: dict, entry: dict, new: bool) -> None:
-    """Move the clip's files into the corpus, then replace corpus.json in one rename."""
-    if new:
-        target = corpus_dir
-        (work / "corpus.json").write_text(json.dumps(index, indent=1))
-        staged = Path(tempfile.mkdtemp(prefix=f".{corpus_dir.name}.", suffix=".partial", dir=corpus_dir.parent))
-        try:
-            shutil.move(str(work / "clips"), staged / "clips")
-            shutil.move(str(work / "corpus.json"), staged / "corpus.json")
-            if target.exists():
-                target.rmdir()
-            staged.rename(target)
-        except BaseException:
-            shutil.rmtree(staged, ignore_errors=True)
-            raise
-        return
+def _add_to_corpus(work: Path, corpus_dir: Path, index: dict) -> None:
+    """Move a new clip's files into an existing corpus, then replace corpus.json in one rename."""
     clips = corpus_dir / "clips"
     clips.mkdir(exist_ok=True)
     moved = []

@@ -48,14 +48,17 @@ def main() -> None:
             for x, y in points:
                 cv2.circle(tile, (int(round(2 * x)), int(round(2 * y))), 2, colour, -1, cv2.LINE_AA)
         vertices = model.point_index_
-        error = normalised_error(track.landmarks[index, vertices], truth[index, vertices], interocular(truth[index], corpus.groups))
+        iod = interocular(truth[index], corpus.groups)
+        error = normalised_error(track.landmarks[index, vertices], truth[index, vertices], iod)
         tile = np.ascontiguousarray(tile[60:-60, 60:-60])
         label = f"frame {index}: {error * 100:.2f}% IOD"
         cv2.putText(tile, label, (8, 24), cv2.FONT_HERSHEY_SIMPLEX, 0.6, (0, 0, 0), 3, cv2.LINE_AA)
         cv2.putText(tile, label, (8, 24), cv2.FONT_HERSHEY_SIMPLEX, 0.6, (255, 255, 255), 1, cv2.LINE_AA)
         tiles.append(tile)
     sheet = np.vstack([np.hstack(tiles[:4]), np.hstack(tiles[4:])])
-    cv2.imwrite(str(args.output), sheet)
+    # Smaller on disk: the sheet is for reading the fit, not for pixel peeping.
+    sheet = cv2.resize(sheet, None, fx=0.75, fy=0.75, interpolation=cv2.INTER_AREA)
+    cv2.imwrite(str(args.output), sheet, [cv2.IMWRITE_PNG_COMPRESSION, 9])
     print(f"wrote {args.output}")
 
 
