@@ -175,3 +175,58 @@ def test_build_aam_from_labelled_images(recording, tmp_path):
     )
     (images / "f000.pts").unlink()
     assert_usage_error(run("build-aam", "--images", images, "-o", tmp_path / "m2.npz"), "f000.png has no f000.pts")
+
+
+# The 106-point contours subsampled to the iBUG 68-point scheme's counts, contour by contour.
+IBUG_FROM_VTTS = (
+    list(range(0, 17))  # face edge, 17 in both
+    + list(range(17, 27))  # brows, 5 + 5
+    + list(range(27, 36))  # nose bridge 4, nose base 5
+    + [36 + k for k in (0, 1, 3, 5, 6, 8)]  # eye: corner, 2 upper, corner, 2 lower
+    + [46 + k for k in (0, 1, 3, 5, 6, 8)]
+    + [56 + k for k in (0, 1, 3, 4, 5, 7, 8, 9, 11, 12, 13, 15)]  # outer lips: corner, 5, corner, 5
+    + [72 + k for k in (0, 2, 3, 4, 6, 8, 9, 10)]  # inner lips: corner, 3, corner, 3
+)
+
+
+def test_track_any_size_rate_and_format_with_68_point_labels(recording, tmp_path):
+    """An MJPEG AVI of odd size at 30 fps, labelled in the iBUG 68-point scheme."""
+    import imageio_ffmpeg
+
+    from synthesis.media import read_video
+
+    root, clip, truth, labelled = recording
+    assert len(IBUG_FROM_VTTS) == 68
+    width, height = 241, 181
+    scale = np.array([width / 160, height / 160])
+    frames = [cv2.resize(f, (width, height), interpolation=cv2.INTER_AREA) for f in read_video(root / "video.mp4")]
+    writer = imageio_ffmpeg.write_frames(
+        str(tmp_path / "odd.avi"),
+        (width, height),
+        fps=30,
+        codec="mjpeg",
+        pix_fmt_out="yuvj444p",
+        macro_block_size=1,
+        output_params=["-q:v", "2"],
+        ffmpeg_log_level="error",
+    )
+    writer.send(None)
+    for frame in frames:
+        writer.send(np.ascontiguousarray(frame))
+    writer.close()
+    points = truth[:, IBUG_FROM_VTTS] * scale
+    (tmp_path / "labels").mkdir()
+    for index in labelled:
+        write_pts(tmp_path / "labels" / f"{index:06d}.pts", points[index])
+    out = tmp_path / "odd.npz"
+    result = run("track", tmp_path / "odd.avi", "--labels", tmp_path / "labels", "-o", out)
+    assert result.returncode == 0, result.stderr
+    track, meta = load_track(out)
+    assert meta["scheme"] == "ibug68" and track.fps == 30.0
+    assert track.landmarks.shape == (clip["frames"], 68, 2)
+    groups = scheme_for(68).groups
+    unlabelled = np.setdiff1d(np.arange(clip["frames"]), labelled)
+    errors = np.array(
+        [normalised_error(track.landmarks[i], points[i], interocular(points[i], groups)) for i in unlabelled]
+    )
+    assert np.mean(errors <= 0.02) >= 0.98, np.sort(errors)[-3:]
