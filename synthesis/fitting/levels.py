@@ -90,10 +90,10 @@ class Level:
         resampled = np.stack([_resample(full.to_image(v), positions, image_scale, smoothing).ravel() for v in vectors])
         template = resampled[0].astype(np.float32)
         appearance, _ = np.linalg.qr(resampled[1:].T.astype(float))
-        steepest = _steepest_descent(frame, template, shapes.basis)
+        jacobian = _warp_jacobian(frame, shapes.basis)
+        steepest = _steepest_descent(frame, template, jacobian)
         # Kept for the alternating refinement, which rebuilds the steepest-descent images from
         # the gradient of the current appearance (the template and each appearance direction).
-        jacobian = _warp_jacobian(frame, shapes.basis)
         gradients = [_gradient(frame, v) for v in (template, *appearance.T.astype(np.float32))]
         # Project out the appearance subspace: the fit then ignores appearance variation.
         steepest -= appearance @ (appearance.T @ steepest)
@@ -212,9 +212,11 @@ def _warp_jacobian(frame: ReferenceFrame, basis: np.ndarray) -> np.ndarray:
     return np.einsum("pj,kpjd->pdk", frame.barycentric, vertex_basis[:, corners, :])
 
 
-def _steepest_descent(frame: ReferenceFrame, template: np.ndarray, basis: np.ndarray) -> np.ndarray:
-    """Steepest-descent images, ``grad A0 . dW/dp`` at the reference shape: ndarray (3P, K)."""
+def _steepest_descent(frame: ReferenceFrame, template: np.ndarray, jacobian: np.ndarray) -> np.ndarray:
+    """Steepest-descent images ``grad A0 . dW/dp`` at the reference shape: ndarray (3P, K).
+
+    ``jacobian`` is dW/dp of every pixel, ndarray of shape (P, 2, K).
+    """
     grad_x, grad_y = (g.reshape(-1, 3).astype(float) for g in _gradient(frame, template))
-    jacobian = _warp_jacobian(frame, basis)  # (P, 2, K)
     steepest = grad_x[:, :, None] * jacobian[:, None, 0, :] + grad_y[:, :, None] * jacobian[:, None, 1, :]
-    return steepest.reshape(-1, len(basis))
+    return steepest.reshape(-1, jacobian.shape[2])

@@ -91,3 +91,25 @@ def test_interocular_distance_uses_the_outer_corners():
     points[[4, 6]] = [[40, 50], [50, 50]]  # right eye corners: outer at x=50
     points[[5, 7]] = [[45, 48], [45, 52]]
     assert interocular(points, groups) == 40.0
+
+
+def test_alternating_refinement_lowers_residual_and_error(small_model, small_fitter, rng):
+    from synthesis.fitting import AAMFitter
+
+    corpus, data, model = small_model
+    refined_fitter = AAMFitter(refine=3).fit(model, data.frames.landmarks[:, model.point_index_])
+    plain, refined, plain_cost, refined_cost = [], [], [], []
+    for clip in corpus.clips("speech", "test")[:3]:
+        for image, points in list(zip(corpus.frames(clip), corpus.landmarks(clip), strict=True))[::6]:
+            truth = points[model.point_index_]
+            start = perturbed_start(model.mean_shape_, truth, rng, 0.1)
+            iod = interocular(points, corpus.groups)
+            a, b = small_fitter.align(image, start), refined_fitter.align(image, start)
+            plain.append(normalised_error(a.shape, truth, iod))
+            refined.append(normalised_error(b.shape, truth, iod))
+            plain_cost.append(a.residual)
+            refined_cost.append(b.residual)
+    # Each refinement step is kept only if it lowers the residual, so it never rises...
+    assert np.all(np.array(refined_cost) <= np.array(plain_cost) + 1e-6)
+    # ... and on the default actor the shape it finds is closer to the truth on average.
+    assert np.mean(refined) < np.mean(plain)
