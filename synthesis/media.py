@@ -6,6 +6,7 @@ import wave
 from collections.abc import Iterable, Iterator
 from pathlib import Path
 
+import cv2
 import numpy as np
 
 
@@ -61,6 +62,10 @@ class VideoWriter:
             self.size,
             fps=fps,
             codec="libx264",
+            # Frames arrive as planar YUV 4:2:0, converted here by OpenCV: ffmpeg's own RGB
+            # conversion would cost the encoder's process more than the conversion costs this one,
+            # and the pipe carries half the bytes.
+            pix_fmt_in="yuv420p",
             pix_fmt_out="yuv420p",
             quality=None,
             macro_block_size=2,
@@ -77,7 +82,7 @@ class VideoWriter:
         """Append one frame: ndarray of shape (height, width, 3), uint8 RGB."""
         if frame.shape != (self.size[1], self.size[0], 3) or frame.dtype != np.uint8:
             raise ValueError(f"frame of shape {frame.shape} {frame.dtype} must be {self.size[::-1]} x 3 uint8")
-        self._writer.send(np.ascontiguousarray(frame))
+        self._writer.send(cv2.cvtColor(frame, cv2.COLOR_RGB2YUV_I420))
         self.frames += 1
 
     def close(self) -> None:

@@ -141,8 +141,7 @@ class Synthesis:
 
     def frames(self) -> Iterator[np.ndarray]:
         """Rendered frames in order, one at a time (a clip never has to fit in memory)."""
-        for p in self.params:
-            yield self.aam.render(p, self.size)
+        yield from self.aam.render_frames(self.params, self.size)
 
     def landmarks(self) -> np.ndarray:
         """Model-frame landmarks of every frame: (n_frames, V, 2)."""

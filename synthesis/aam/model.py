@@ -321,6 +321,7 @@ class AAM:
         size: tuple[int, int] | int | None = None,
         placement: np.ndarray | None = None,
         canvas: np.ndarray | None = None,
+        texture: np.ndarray | None = None,
     ) -> np.ndarray:
         """An RGB frame for parameters c.
 
@@ -331,6 +332,8 @@ class AAM:
             Defaults to the training frames' size; the backdrop is resized to it.
         placement : ndarray of shape (2, 3), optional
             Model frame -> image; defaults to ``placement_`` (scaled with ``size``).
+        texture : ndarray, optional
+            This frame's row of :meth:`textures`, when it was computed for many frames at once.
 
         Returns
         -------
@@ -359,10 +362,8 @@ class AAM:
             self.teeth_.paint(frame, shape, placement)
             skip = self.openings_.get("lips_inner")
         basis = self._texture_basis()
-        # The texture is linear in the parameters, ring of edge pixels included: one product.
-        texture = np.empty(basis["mean"].shape, np.float32)
-        np.dot(params.astype(np.float32), basis["modes_flat"], out=texture.reshape(-1))
-        texture += basis["mean"]
+        if texture is None:
+            texture = self.textures(params[None])[0]
         if self.extension_ is None:
             dst = image_shape
         else:
@@ -375,6 +376,27 @@ class AAM:
         # Negative values (extrapolated appearance) clip to 0 first; convertScaleAbs then rounds and
         # saturates at 255 in one pass.
         return cv2.convertScaleAbs(cv2.max(frame, 0.0))
+
+    def textures(self, params: np.ndarray) -> np.ndarray:
+        """The rendering textures of many frames: ndarray of shape (n, h, w, 3), float32.
+
+        The texture is linear in the parameters (the ring of edge pixels included), so a batch is
+        one matrix product, which reads the mode images once for all its frames rather than once
+        per frame (a frame's product alone is bound by memory, not arithmetic).
+        """
+        basis = self._texture_basis()
+        params = np.atleast_2d(np.asarray(params, np.float32))
+        flat = params @ basis["modes_flat"]
+        flat += basis["mean"].reshape(1, -1)
+        return flat.reshape(len(params), *basis["mean"].shape)
+
+    def render_frames(self, params: np.ndarray, size=None, batch: int = 32):
+        """Frames for a sequence of parameters (n, n_modes), one at a time, textures in batches."""
+        params = np.asarray(params, float)
+        for start in range(0, len(params), batch):
+            chunk = params[start : start + batch]
+            for p, texture in zip(chunk, self.textures(chunk), strict=True):
+                yield self.render(p, size, texture=texture)
 
     def _backdrop_float(self) -> np.ndarray:
         if getattr(self, "_backdrop_cache", None) is None:
