@@ -60,6 +60,9 @@ class AAMFitter:
         Stop a level when no vertex moves more than this many image pixels.
     limit : float
         Deformation coordinates are kept within this many standard deviations of the training shapes.
+    stride : tuple of int, optional
+        Each level uses every ``stride``-th pixel of its reference frame; by default 2 at full
+        resolution without refinement, and 1 elsewhere.
     refine : int
         Iterations of the alternating inverse-compositional algorithm at the finest level after
         the project-out fit: lower error where the face looks unlike the mean appearance, at about
@@ -80,6 +83,7 @@ class AAMFitter:
         tolerance: float = 0.02,
         limit: float = 3.0,
         refine: int = 0,
+        stride: tuple[int, ...] | None = None,
     ):
         if len(image_scales) != len(max_iter):
             raise ValueError(f"{image_scales=} and {max_iter=} must have one entry per level")
@@ -90,6 +94,16 @@ class AAMFitter:
             raise ValueError(f"{refine=} must be >= 0")
         self.image_scales, self.max_iter, self.tolerance, self.limit = image_scales, max_iter, tolerance, limit
         self.refine = refine
+        if stride is None:
+            # Neighbouring pixels of the full level carry nearly the same information: half of
+            # them give the same accuracy (0.379% against 0.376% of the inter-ocular distance on
+            # the default actor's held-out sentences) at 1.25x the tracking speed. The
+            # alternating refinement does need them all (its median error rises from 0.29% to
+            # 0.31% on half), so with refinement every pixel is used.
+            stride = tuple(2 if scale == 1.0 and not refine else 1 for scale in image_scales)
+        if len(stride) != len(image_scales):
+            raise ValueError(f"stride={stride} must have one entry per level of {image_scales=}")
+        self.stride = stride
         self.smoothing = smoothing or (0.0,) * len(image_scales)
         if rigid is None:
             rigid = tuple(i == 0 and len(image_scales) > 2 for i in range(len(image_scales)))
@@ -110,8 +124,10 @@ class AAMFitter:
             # The model's own training frames, decoded: their spread is what the modes can do.
             training_shapes = np.stack([model.decode(c)[0] for c in model.training_params_])
         self.levels_ = [
-            Level.build(model, scale, smooth, training_shapes, rigid)
-            for scale, smooth, rigid in zip(self.image_scales, self.smoothing, self.rigid, strict=True)
+            Level.build(model, scale, smooth, training_shapes, rigid, stride)
+            for scale, smooth, rigid, stride in zip(
+                self.image_scales, self.smoothing, self.rigid, self.stride, strict=True
+            )
         ]
         return self
 

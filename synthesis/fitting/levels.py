@@ -68,6 +68,7 @@ class Level:
         smoothing: float = 0.0,
         training_shapes: np.ndarray | None = None,
         rigid: bool = False,
+        stride: int = 1,
     ) -> Level:
         """A level of ``model`` (an :class:`~synthesis.aam.AAM`) at ``image_scale`` of full resolution.
 
@@ -78,6 +79,9 @@ class Level:
         rigid : bool
             Fit the similarity only (the mean shape moved as a whole): few parameters, hard to
             confuse with each other, for the first, coarsest stage.
+        stride : int
+            Use every ``stride``-th pixel of the frame (in raster order). Gradients are still
+            taken on the whole frame; the level then samples and multiplies 1/stride of the data.
         """
         full = model.reference_
         frame = ReferenceFrame.build(full.shape * image_scale, full.triangles)
@@ -95,6 +99,20 @@ class Level:
         # Kept for the alternating refinement, which rebuilds the steepest-descent images from
         # the gradient of the current appearance (the template and each appearance direction).
         gradients = [_gradient(frame, v) for v in (template, *appearance.T.astype(np.float32))]
+        if stride > 1:
+            keep = np.arange(0, frame.n_pixels, stride)
+            rows = (keep[:, None] * 3 + np.arange(3)).ravel()
+            frame = ReferenceFrame(
+                frame.shape,
+                frame.triangles,
+                frame.size,
+                frame.pixels[keep],
+                frame.pixel_triangle[keep],
+                frame.barycentric[keep],
+            )
+            template, steepest, jacobian = template[rows], steepest[rows], jacobian[keep]
+            appearance, _ = np.linalg.qr(resampled[1:, rows].T.astype(float))
+            gradients = [(gx[rows], gy[rows]) for gx, gy in gradients]
         # Project out the appearance subspace: the fit then ignores appearance variation.
         steepest -= appearance @ (appearance.T @ steepest)
         hessian = steepest.T @ steepest

@@ -93,18 +93,22 @@ def test_interocular_distance_uses_the_outer_corners():
     assert interocular(points, groups) == 40.0
 
 
-def test_alternating_refinement_lowers_residual_and_error(small_model, small_fitter, rng):
+def test_alternating_refinement_lowers_residual_and_error(small_model, rng):
     from synthesis.fitting import AAMFitter
 
     corpus, data, model = small_model
-    refined_fitter = AAMFitter(refine=3).fit(model, data.frames.landmarks[:, model.point_index_])
+    shapes = data.frames.landmarks[:, model.point_index_]
+    # Both on every pixel of the full level (the refinement's default), so residuals compare.
+    plain_fitter = AAMFitter(stride=(1, 1, 1)).fit(model, shapes)
+    refined_fitter = AAMFitter(refine=3).fit(model, shapes)
+    assert refined_fitter.stride == (1, 1, 1)
     plain, refined, plain_cost, refined_cost = [], [], [], []
     for clip in corpus.clips("speech", "test")[:3]:
         for image, points in list(zip(corpus.frames(clip), corpus.landmarks(clip), strict=True))[::6]:
             truth = points[model.point_index_]
             start = perturbed_start(model.mean_shape_, truth, rng, 0.1)
             iod = interocular(points, corpus.groups)
-            a, b = small_fitter.align(image, start), refined_fitter.align(image, start)
+            a, b = plain_fitter.align(image, start), refined_fitter.align(image, start)
             plain.append(normalised_error(a.shape, truth, iod))
             refined.append(normalised_error(b.shape, truth, iod))
             plain_cost.append(a.residual)
@@ -113,3 +117,16 @@ def test_alternating_refinement_lowers_residual_and_error(small_model, small_fit
     assert np.all(np.array(refined_cost) <= np.array(plain_cost) + 1e-6)
     # ... and on the default actor the shape it finds is closer to the truth on average.
     assert np.mean(refined) < np.mean(plain)
+
+
+def test_the_full_level_uses_every_other_pixel_unless_refining(small_model, small_fitter):
+    from synthesis.fitting import AAMFitter
+
+    model = small_model[2]
+    every = model.reference_.n_pixels
+    assert small_fitter.stride == (1, 1, 2)
+    assert small_fitter.levels_[-1].frame.n_pixels == (every + 1) // 2
+    assert small_fitter.levels_[-1].descent.shape == (small_fitter.levels_[-1].shapes.n_params, 3 * ((every + 1) // 2))
+    assert AAMFitter(refine=1).stride == (1, 1, 1)
+    with pytest.raises(ValueError, match="one entry per level"):
+        AAMFitter(stride=(1, 2))
