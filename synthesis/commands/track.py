@@ -26,7 +26,7 @@ def add_parser(subparsers, name: str) -> None:
         type=int,
         default=0,
         help="alternating inverse-compositional iterations per frame after the fast fit (0-10; "
-        "about 15%% lower error, about 3 ms a frame each)",
+        "about 10%% lower error, about 3 ms a frame each)",
     )
     parser.set_defaults(run=run)
 
