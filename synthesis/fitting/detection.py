@@ -8,6 +8,7 @@ a detection sits where the fitter's basin is), and otherwise taken from the mean
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cache
 from pathlib import Path
 
 import cv2
@@ -27,16 +28,12 @@ def detect_faces(image: np.ndarray) -> np.ndarray:
     return boxes[np.argsort(-boxes[:, 2] * boxes[:, 3])]
 
 
-_CASCADE_CACHE: list = []
-
-
+@cache
 def _cascade() -> cv2.CascadeClassifier:
-    if not _CASCADE_CACHE:
-        classifier = cv2.CascadeClassifier(str(Path(cv2.data.haarcascades) / CASCADE))
-        if classifier.empty():
-            raise RuntimeError(f"OpenCV's {CASCADE} could not be loaded from {cv2.data.haarcascades}")
-        _CASCADE_CACHE.append(classifier)
-    return _CASCADE_CACHE[0]
+    classifier = cv2.CascadeClassifier(str(Path(cv2.data.haarcascades) / CASCADE))
+    if classifier.empty():
+        raise RuntimeError(f"OpenCV's {CASCADE} could not be loaded from {cv2.data.haarcascades}")
+    return classifier
 
 
 @dataclass

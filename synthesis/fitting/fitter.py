@@ -49,8 +49,6 @@ class AAMFitter:
         Gaussian halving).
     max_iter : tuple of int
         Iteration limit of each level.
-    smoothing : tuple of float, optional
-        Extra Gaussian blur of each level (sd in that level's pixels); none by default.
     rigid : tuple of bool, optional
         Levels that fit the similarity only. By default the coarsest does: with four parameters
         it brings a start that is off by a tenth of the face into the basin of the full model,
@@ -78,7 +76,6 @@ class AAMFitter:
         self,
         image_scales: tuple[float, ...] = (0.25, 0.5, 1.0),
         max_iter: tuple[int, ...] = (10, 10, 10),
-        smoothing: tuple[float, ...] | None = None,
         rigid: tuple[bool, ...] | None = None,
         tolerance: float = 0.02,
         limit: float = 3.0,
@@ -87,9 +84,8 @@ class AAMFitter:
     ):
         if len(image_scales) != len(max_iter):
             raise ValueError(f"{image_scales=} and {max_iter=} must have one entry per level")
-        for name, value in (("smoothing", smoothing), ("rigid", rigid)):
-            if value is not None and len(value) != len(image_scales):
-                raise ValueError(f"{name}={value} must have one entry per level of {image_scales=}")
+        if rigid is not None and len(rigid) != len(image_scales):
+            raise ValueError(f"rigid={rigid} must have one entry per level of {image_scales=}")
         if refine < 0:
             raise ValueError(f"{refine=} must be >= 0")
         self.image_scales, self.max_iter, self.tolerance, self.limit = image_scales, max_iter, tolerance, limit
@@ -104,7 +100,6 @@ class AAMFitter:
         if len(stride) != len(image_scales):
             raise ValueError(f"stride={stride} must have one entry per level of {image_scales=}")
         self.stride = stride
-        self.smoothing = smoothing or (0.0,) * len(image_scales)
         if rigid is None:
             rigid = tuple(i == 0 and len(image_scales) > 2 for i in range(len(image_scales)))
         self.rigid = rigid
@@ -124,10 +119,8 @@ class AAMFitter:
             # The model's own training frames, decoded: their spread is what the modes can do.
             training_shapes = np.stack([model.decode(c)[0] for c in model.training_params_])
         self.levels_ = [
-            Level.build(model, scale, smooth, training_shapes, rigid, stride)
-            for scale, smooth, rigid, stride in zip(
-                self.image_scales, self.smoothing, self.rigid, self.stride, strict=True
-            )
+            Level.build(model, scale, training_shapes, rigid, stride)
+            for scale, rigid, stride in zip(self.image_scales, self.rigid, self.stride, strict=True)
         ]
         return self
 
@@ -150,8 +143,6 @@ class AAMFitter:
         for index, image_at_level in zip(chosen, pyramid, strict=True):
             level = self.levels_[index]
             scale = level.image_scale
-            if level.smoothing > 0:
-                image_at_level = cv2.GaussianBlur(image_at_level, (0, 0), level.smoothing)
             level_shape, n_iter, residual = self._iterate(level, image_at_level, shape * scale, self.max_iter[index])
             if self.refine and index == len(self.levels_) - 1:
                 level_shape, residual = self._refine(level, image_at_level, level_shape, residual)

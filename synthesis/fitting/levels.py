@@ -9,6 +9,7 @@ matrix (Baker & Matthews 2001; Matthews & Baker 2004, "project-out" IC).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import cv2
 import numpy as np
@@ -25,9 +26,6 @@ class Level:
     ----------
     image_scale : float
         The input image is resized by this factor (1 or a power of 1/2) before this level samples it.
-    smoothing : float
-        Gaussian blur (sd in this level's pixels) of image and template: a wider basin of
-        convergence for a coarse level, at the cost of precision.
     frame : ReferenceFrame
         P pixels on the reference shape at this level.
     shapes : ShapeBasis
@@ -47,7 +45,6 @@ class Level:
     """
 
     image_scale: float
-    smoothing: float
     frame: ReferenceFrame
     shapes: ShapeBasis
     template: np.ndarray
@@ -65,7 +62,6 @@ class Level:
         cls,
         model,
         image_scale: float,
-        smoothing: float = 0.0,
         training_shapes: np.ndarray | None = None,
         rigid: bool = False,
         stride: int = 1,
@@ -91,7 +87,7 @@ class Level:
         # the image will be).
         positions = frame.source_positions(full.shape).astype(np.float32)
         vectors = [model.mean_appearance_, *model.appearance_modes_]
-        resampled = np.stack([_resample(full.to_image(v), positions, image_scale, smoothing).ravel() for v in vectors])
+        resampled = np.stack([_resample(full.to_image(v), positions, image_scale).ravel() for v in vectors])
         template = resampled[0].astype(np.float32)
         appearance, _ = np.linalg.qr(resampled[1:].T.astype(float))
         jacobian = _warp_jacobian(frame, shapes.basis)
@@ -120,7 +116,6 @@ class Level:
         triangles = np.asarray(full.triangles)
         return cls(
             image_scale,
-            smoothing,
             frame,
             shapes,
             template,
@@ -187,28 +182,26 @@ class Level:
         update = np.linalg.solve(hessian.astype(float), gradient.astype(float))
         return update, float(np.sqrt(float(outside @ outside) / len(error)))
 
-    @property
+    @cached_property
+    def stacked(self) -> np.ndarray:
+        """The descent matrix over the appearance basis's transpose: ndarray (K + m, 3P), float32."""
+        return np.ascontiguousarray(np.vstack([self.descent, self.appearance.T]), np.float32)
+
+    @cached_property
     def appearance_t(self) -> np.ndarray:
         """The appearance basis transposed, contiguous: ndarray (m, 3P), float32."""
         return self.stacked[self.shapes.n_params :]
 
-    @property
+    @cached_property
     def vertex_degree(self) -> np.ndarray:
-        """Triangles meeting at each vertex: ndarray of shape (V,)."""
+        """Triangles meeting at each vertex: ndarray of shape (V,) (every composition divides by it)."""
         return np.bincount(self.pair_vertex, minlength=len(self.frame.shape))
 
-    @property
-    def stacked(self) -> np.ndarray:
-        """The descent matrix over the appearance basis's transpose: ndarray (K + m, 3P), float32."""
-        if getattr(self, "_stacked", None) is None:
-            self._stacked = np.ascontiguousarray(np.vstack([self.descent, self.appearance.T]), np.float32)
-        return self._stacked
 
-
-def _resample(image: np.ndarray, positions: np.ndarray, image_scale: float, smoothing: float) -> np.ndarray:
+def _resample(image: np.ndarray, positions: np.ndarray, image_scale: float) -> np.ndarray:
     # The blur the image will have seen, in full-resolution pixels: about half a pixel of the
-    # coarser grid from the pyramid's halving, plus the level's own smoothing.
-    sigma = np.hypot(0.5 / image_scale if image_scale < 1 else 0.0, smoothing / image_scale)
+    # coarser grid from the pyramid's halving.
+    sigma = 0.5 / image_scale if image_scale < 1 else 0.0
     if sigma > 0:
         image = cv2.GaussianBlur(image, (0, 0), sigma)
     return cv2.remap(image, positions[None, :, 0], positions[None, :, 1], cv2.INTER_LINEAR)[0]
