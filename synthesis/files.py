@@ -81,3 +81,50 @@ def write_npz(path: Path, arrays: dict) -> None:
     except BaseException:
         Path(temporary).unlink(missing_ok=True)
         raise
+
+
+META_KEY = "__meta__"
+
+
+def write_npz_with_meta(path: Path, arrays: dict, meta: dict) -> None:
+    """:func:`write_npz` with ``meta`` stored as JSON under ``__meta__``."""
+    import json
+
+    import numpy as np
+
+    write_npz(path, {**arrays, META_KEY: np.array(json.dumps(meta))})
+
+
+def read_npz_with_meta(
+    path: Path, *, noun: str, what: str, expected: str, versions: set[int], make: str, remedy: str
+) -> tuple[dict, dict]:
+    """Read a file written by :func:`write_npz_with_meta`: (metadata, arrays), no pickle.
+
+    ``noun`` names the file in messages ("model"), ``what`` its kind ("an AAM model"), ``make``
+    how to get one and ``remedy`` what to do with a bad one. A missing file is a UsageError; an
+    unreadable file, one without metadata, damaged metadata or another format or version is a
+    ModelFileError.
+    """
+    import json
+    import zipfile
+
+    import numpy as np
+
+    from synthesis.errors import ModelFileError
+
+    path = Path(path)
+    if not path.is_file():
+        raise UsageError(f"{noun} file {str(path)!r} does not exist: {make}")
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            arrays = {key: data[key] for key in data.files}
+    except (zipfile.BadZipFile, OSError, ValueError, EOFError) as error:
+        raise ModelFileError(f"{path} is not a readable {noun} file ({error}): {remedy}") from error
+    if META_KEY not in arrays:
+        raise ModelFileError(f"{path} is an .npz file but not {what} (no metadata)")
+    try:
+        meta = json.loads(str(arrays.pop(META_KEY)))
+    except json.JSONDecodeError as error:
+        raise ModelFileError(f"{path}: its metadata is damaged ({error})") from error
+    check_format(meta, source=path, expected=expected, versions=versions, what=what, remedy=remedy)
+    return meta, arrays

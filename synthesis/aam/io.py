@@ -6,8 +6,6 @@ is damaged, or was written by an incompatible version is refused with a message 
 
 from __future__ import annotations
 
-import json
-import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -18,14 +16,13 @@ from synthesis.aam.laplacian import laplacian_operator
 from synthesis.aam.model import AAM, OPENINGS, joint_encoder
 from synthesis.aam.reference import ReferenceFrame
 from synthesis.aam.teeth import StaticTeeth
-from synthesis.errors import ModelFileError, UsageError
-from synthesis.files import check_format, write_npz
+from synthesis.errors import ModelFileError
+from synthesis.files import read_npz_with_meta, write_npz_with_meta
 from synthesis.geometry import triangles_inside
 
 FORMAT = "vtts-aam"
 # 2: the extension frame is laid out in the face frame's coordinates (whole-pixel shift).
 VERSION = 2
-META_KEY = "__meta__"
 
 
 def save_model(model: AAM, path: Path) -> None:
@@ -78,8 +75,7 @@ def save_model(model: AAM, path: Path) -> None:
         arrays.update(teeth_sprites=teeth.sprites, teeth_anchors=teeth.anchors, teeth_cavity=teeth.cavity)
         meta["teeth_anchor_vertices"] = [int(v) for v in teeth.anchor_vertices]
         meta["teeth_lips_inner"] = [int(v) for v in teeth.lips_inner]
-    arrays[META_KEY] = np.array(json.dumps(meta))
-    write_npz(path, arrays)
+    write_npz_with_meta(path, arrays, meta)
 
 
 def load_model(path: Path) -> AAM:
@@ -92,22 +88,14 @@ def load_model(path: Path) -> AAM:
     ModelFileError
         If it is not a model file, is damaged, or has another format version.
     """
-    path = Path(path)
-    if not path.is_file():
-        raise UsageError(f"model file {str(path)!r} does not exist: build one with build-aam")
-    try:
-        with np.load(path, allow_pickle=False) as data:
-            arrays = {key: data[key] for key in data.files}
-    except (zipfile.BadZipFile, OSError, ValueError, EOFError) as error:
-        raise ModelFileError(f"{path} is not a readable model file ({error}): rebuild it with build-aam") from error
-    if META_KEY not in arrays:
-        raise ModelFileError(f"{path} is an .npz file but not an AAM model (no metadata)")
-    try:
-        meta = json.loads(str(arrays.pop(META_KEY)))
-    except json.JSONDecodeError as error:
-        raise ModelFileError(f"{path}: its metadata is damaged ({error})") from error
-    check_format(
-        meta, source=path, expected=FORMAT, versions={VERSION}, what="an AAM model", remedy="rebuild it with build-aam"
+    meta, arrays = read_npz_with_meta(
+        path,
+        noun="model",
+        what="an AAM model",
+        expected=FORMAT,
+        versions={VERSION},
+        make="build one with build-aam",
+        remedy="rebuild it with build-aam",
     )
     try:
         return _assemble(meta, arrays)

@@ -2,20 +2,15 @@
 
 from __future__ import annotations
 
-import json
-import zipfile
 from pathlib import Path
 
-import numpy as np
-
 from synthesis import __version__
-from synthesis.errors import ModelFileError, UsageError
-from synthesis.files import check_format, write_npz
+from synthesis.errors import ModelFileError
+from synthesis.files import read_npz_with_meta, write_npz_with_meta
 from synthesis.fitting.tracking import Track
 
 FORMAT = "vtts-track"
 VERSION = 1
-META_KEY = "__meta__"
 ARRAYS = ("landmarks", "params", "fit_error", "reinitialised", "lost", "fps")
 
 
@@ -29,21 +24,20 @@ def save_track(path: Path, track: Track, *, video: str, scheme: str, labelled: l
         "scheme": scheme,
         "labelled_frames": [int(i) for i in labelled],
     }
-    write_npz(path, {**track.arrays(), META_KEY: np.array(json.dumps(meta))})
+    write_npz_with_meta(path, track.arrays(), meta)
 
 
 def load_track(path: Path) -> tuple[Track, dict]:
     """Read a TRACK.npz back: the track and its metadata. Refuses other or damaged files."""
-    path = Path(path)
-    if not path.is_file():
-        raise UsageError(f"track file {str(path)!r} does not exist: make one with track")
-    try:
-        with np.load(path, allow_pickle=False) as data:
-            arrays = {key: data[key] for key in data.files}
-        meta = json.loads(str(arrays.pop(META_KEY)))
-    except (zipfile.BadZipFile, OSError, ValueError, EOFError, KeyError) as error:
-        raise ModelFileError(f"{path} is not a readable track file ({error}): track the video again") from error
-    check_format(meta, source=path, expected=FORMAT, versions={VERSION}, what="a track", remedy="track it again")
+    meta, arrays = read_npz_with_meta(
+        path,
+        noun="track",
+        what="a track",
+        expected=FORMAT,
+        versions={VERSION},
+        make="make one with track",
+        remedy="track the video again",
+    )
     missing = [name for name in ARRAYS if name not in arrays]
     if missing:
         raise ModelFileError(f"{path} lacks {', '.join(missing)}: track the video again")
