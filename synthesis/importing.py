@@ -69,7 +69,9 @@ def import_recording(
     index = existing or _new_index(info["fps"], size, scheme)
     _check_compatible(index, info["fps"], size, scheme, corpus_dir)
     clip_id = _clip_id(index, kind, emotion)
-    recording = track_recording(video, labels_dir, model=model, refine=refine, progress=progress, on_start=on_start)
+    recording = track_recording(
+        video, labels, labels_dir, model=model, refine=refine, progress=progress, on_start=on_start
+    )
     track = recording.track
     text = transcript if kind == "speech" else ""
     if existing is None:

@@ -6,6 +6,7 @@ import argparse
 from pathlib import Path
 
 from synthesis import EMOTIONS
+from synthesis.commands.tracking_options import add_tracking_options, model_to_fit
 
 
 def add_parser(subparsers, name: str) -> None:
@@ -18,7 +19,6 @@ def add_parser(subparsers, name: str) -> None:
         "is a corpus already). build-aam, train and say then work on it (docs/corpus-format.md).",
     )
     parser.add_argument("video", type=Path, help="video file with sound (anything ffmpeg reads)")
-    parser.add_argument("--labels", type=Path, required=True, help="directory of <frame-index>.pts files")
     parser.add_argument("--transcript", default="", help="the words spoken (needed for speech clips)")
     parser.add_argument("--emotion", default="neutral", help=f"one of {', '.join(EMOTIONS)} (default neutral)")
     parser.add_argument(
@@ -27,24 +27,16 @@ def add_parser(subparsers, name: str) -> None:
         help="speech (default), or rotation / blink for the clips of the pose and blink modes (paper 3.1-3.2)",
     )
     parser.add_argument("--split", default="train", help="train (default) or test (held out)")
-    parser.add_argument("--aam", type=Path, help="track with this model instead of one built from the labels")
-    parser.add_argument("--refine", type=int, default=0, help="alternating fitting iterations per frame (see track)")
+    add_tracking_options(parser)
     parser.add_argument("-o", "--output", type=Path, required=True, help="corpus directory (new or existing)")
     parser.set_defaults(run=run)
 
 
 def run(args: argparse.Namespace) -> int:
     from synthesis.commands.progress import CountBar
-    from synthesis.errors import UsageError
     from synthesis.importing import import_recording
 
-    if not 0 <= args.refine <= 10:
-        raise UsageError(f"--refine {args.refine} must be within 0-10")
-    model = None
-    if args.aam is not None:
-        from synthesis.aam import load_model
-
-        model = load_model(args.aam)
+    model = model_to_fit(args)
     with CountBar("tracking", "frame") as bar:
         entry = import_recording(
             args.video,

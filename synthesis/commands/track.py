@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from synthesis.commands.tracking_options import add_tracking_options, model_to_fit
+
 
 def add_parser(subparsers, name: str) -> None:
     parser = subparsers.add_parser(
@@ -17,17 +19,9 @@ def add_parser(subparsers, name: str) -> None:
         "reinitialised, lost and fps (docs/cli.md).",
     )
     parser.add_argument("video", type=Path, help="video file (anything ffmpeg reads)")
-    parser.add_argument("--labels", type=Path, required=True, help="directory of <frame-index>.pts files")
     parser.add_argument("-o", "--output", type=Path, required=True, help="track file to write (.npz)")
-    parser.add_argument("--aam", type=Path, help="fit this model instead of building one from the labels")
     parser.add_argument("--modes", type=int, default=17, help="modes of the model built from the labels")
-    parser.add_argument(
-        "--refine",
-        type=int,
-        default=0,
-        help="alternating inverse-compositional iterations per frame after the fast fit (0-10; "
-        "about 10%% lower error, about 3 ms a frame each)",
-    )
+    add_tracking_options(parser)
     parser.set_defaults(run=run)
 
 
@@ -39,6 +33,7 @@ def run(args: argparse.Namespace) -> int:
     from synthesis.files import check_parent
     from synthesis.fitting.recording import track_recording
     from synthesis.fitting.trackfile import save_track
+    from synthesis.pointsets import read_labelled_frames
 
     if args.output.suffix != ".npz":
         raise UsageError(f"--output {str(args.output)!r} must end in .npz")
@@ -47,16 +42,12 @@ def run(args: argparse.Namespace) -> int:
         raise UsageError(f"video {str(args.video)!r} does not exist")
     if args.modes < 1:
         raise UsageError(f"--modes {args.modes} must be >= 1")
-    if not 0 <= args.refine <= 10:
-        raise UsageError(f"--refine {args.refine} must be within 0-10")
-    model = None
-    if args.aam is not None:
-        from synthesis.aam import load_model
-
-        model = load_model(args.aam)
+    model = model_to_fit(args)
+    labels = read_labelled_frames(args.labels)
     with CountBar("tracking", "frame") as bar:
         recording = track_recording(
             args.video,
+            labels,
             args.labels,
             model=model,
             n_modes=args.modes,

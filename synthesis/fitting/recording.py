@@ -16,7 +16,7 @@ from synthesis.errors import UsageError
 from synthesis.fitting.fitter import AAMFitter
 from synthesis.fitting.tracking import FaceTracker, Track
 from synthesis.media import stream_video
-from synthesis.pointsets import PointScheme, read_labelled_frames, scheme_for
+from synthesis.pointsets import PointScheme, scheme_for
 
 DEFAULT_MODES = 17
 
@@ -34,6 +34,7 @@ class TrackedRecording:
 
 def track_recording(
     video: Path,
+    labels: dict[int, np.ndarray],
     labels_dir: Path,
     model=None,
     n_modes: int = DEFAULT_MODES,
@@ -47,8 +48,10 @@ def track_recording(
     ----------
     video : Path
         Anything ffmpeg reads.
+    labels : dict of int to ndarray of shape (n_points, 2)
+        A few hand-labelled frames of ``video`` by index (:func:`~synthesis.pointsets.read_labelled_frames`).
     labels_dir : Path
-        ``<frame-index>.pts`` files of a few frames of ``video``.
+        Where they were read from, for messages.
     model : AAM, optional
         Fit this model instead of building a person-specific one from the labelled frames.
     n_modes : int
@@ -63,7 +66,6 @@ def track_recording(
     """
     from synthesis.aam import AAM, TrainingSet
 
-    labels = read_labelled_frames(labels_dir)
     scheme = scheme_for(len(next(iter(labels.values()))), source=f"the labels in {labels_dir}")
     info, images = _labelled_images(video, labels)
     for index, points in labels.items():
