@@ -12,9 +12,6 @@ from __future__ import annotations
 
 import argparse
 import datetime
-import json
-import os
-import subprocess
 import sys
 import tempfile
 import time
@@ -23,25 +20,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-PEER_VENV = ROOT / "var" / "peers" / "menpofit"
-from machine import SINGLE_THREAD, rerun_on_one_core  # noqa: E402
-
-
-def ensure_peer() -> Path:
-    python = PEER_VENV / "bin" / "python"
-    if not python.exists():
-        subprocess.run([sys.executable, "-m", "venv", str(PEER_VENV)], check=True)
-        subprocess.run(
-            [str(python), "-m", "pip", "install", "-q", "menpo", "menpofit", "numpy<2", "scipy<1.14"],
-            check=True,
-        )
-    return python
-
-
-def write_pts(path: Path, points) -> None:
-    # iBUG .pts stores (x, y) with 1-based pixel centres; menpo reads it back as (y, x) internally.
-    lines = ["version: 1", f"n_points: {len(points)}", "{"] + [f"{x + 1:.3f} {y + 1:.3f}" for x, y in points] + ["}"]
-    path.write_text("\n".join(lines) + "\n")
+from machine import rerun_on_one_core  # noqa: E402
 
 
 def main() -> None:
@@ -55,9 +34,11 @@ def main() -> None:
     import cv2
     import numpy as np
     from machine import describe
+    from menpofit_peer import run_peer
 
     from synthesis.aam import AAM, TrainingSet
     from synthesis.corpus import Corpus
+    from synthesis.pointsets import write_pts
 
     corpus = Corpus.open(args.corpus)
     data = TrainingSet.from_corpus(corpus)
@@ -93,24 +74,7 @@ def main() -> None:
             write_pts(scratch / "test" / f"{i:03d}.pts", landmarks[face])
         width, height = AAM("base").fit(data).reference_.size
         diagonal = float(np.hypot(width, height))
-        python = ensure_peer()
-        result = subprocess.run(
-            [
-                str(python),
-                str(Path(__file__).parent / "peers" / "menpofit_aam.py"),
-                str(scratch),
-                "17",
-                f"{diagonal:.1f}",
-                str(min(args.repeats, 200)),
-            ],
-            capture_output=True,
-            text=True,
-            env={**os.environ, **SINGLE_THREAD},
-        )
-        if result.returncode == 0:
-            peer = json.loads(result.stdout.strip().splitlines()[-1])
-        else:
-            print("menpofit failed:", result.stderr[-2000:])
+        peer = run_peer("menpofit_aam.py", scratch, 17, f"{diagonal:.1f}", min(args.repeats, 200))
     print(f"date: {datetime.date.today()}  machine: {describe()}  (one core, one BLAS thread)")
     print(
         f"frames: {data.frames.images.shape[2]}x{data.frames.images.shape[1]}, 17 modes, "

@@ -18,8 +18,6 @@ from __future__ import annotations
 import argparse
 import datetime
 import json
-import os
-import subprocess
 import sys
 import tempfile
 import time
@@ -28,7 +26,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from machine import SINGLE_THREAD, rerun_on_one_core  # noqa: E402
+from machine import rerun_on_one_core  # noqa: E402
 
 
 def summary(errors) -> str:
@@ -54,8 +52,8 @@ def main() -> None:
 
     import cv2
     import numpy as np
-    from aam_speed import ensure_peer
     from machine import describe
+    from menpofit_peer import run_peer
 
     from synthesis.aam import AAM, TrainingSet
     from synthesis.corpus import Corpus
@@ -117,24 +115,10 @@ def main() -> None:
             np.save(scratch / "starts.npy", starts)
             (scratch / "clips.json").write_text(json.dumps(clip_first))
             width, height = model.reference_.size
-            result = subprocess.run(
-                [
-                    str(ensure_peer()),
-                    str(Path(__file__).parent / "peers" / "menpofit_fit.py"),
-                    str(scratch),
-                    str(model.n_modes),
-                    f"{float(np.hypot(width, height)):.1f}",
-                ],
-                capture_output=True,
-                text=True,
-                env={**os.environ, **SINGLE_THREAD},
-            )
-            if result.returncode == 0:
-                peer = json.loads(result.stdout.strip().splitlines()[-1])
+            peer = run_peer("menpofit_fit.py", scratch, model.n_modes, f"{float(np.hypot(width, height)):.1f}")
+            if peer is not None:
                 peer["per_frame"] = np.load(scratch / "peer_per_frame.npy")
                 peer["tracked"] = np.load(scratch / "peer_tracked.npy")
-            else:
-                print("menpofit failed:", result.stderr[-2000:])
 
     print(f"date: {datetime.date.today()}  machine: {describe()}  (one core, one BLAS thread)")
     print(
