@@ -21,7 +21,7 @@ from synthesis import EMOTIONS
 from synthesis.corpus import CORPUS_FORMAT, Corpus
 from synthesis.errors import UsageError
 from synthesis.files import check_parent, staged_directory
-from synthesis.media import VideoWriter, read_audio, stream_video, write_wav
+from synthesis.media import VideoWriter, read_audio, stream_video, video_info, write_wav
 from synthesis.pointsets import read_labelled_frames, scheme_for
 
 KINDS = ("speech", "rotation", "blink")
@@ -59,8 +59,7 @@ def import_recording(
     labels = read_labelled_frames(labels_dir)
     scheme = scheme_for(len(next(iter(labels.values()))), source=f"the labels in {labels_dir}")
     try:
-        info, frames = stream_video(video)
-        frames.close()
+        info = video_info(video)
     except ValueError as error:
         raise UsageError(f"{error}: give a video file that ffmpeg can read") from error
     width, height = info["size"]

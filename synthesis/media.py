@@ -194,22 +194,11 @@ def stream_video(path: Path) -> tuple[dict, Iterator[np.ndarray]]:
     Returns
     -------
     info : dict
-        ``fps`` (float), ``size`` ((width, height)) and ``frames`` (an estimate from the duration).
+        As :func:`video_info`.
     frames : iterator of ndarray
     """
-    import imageio_ffmpeg
-
-    try:
-        reader = imageio_ffmpeg.read_frames(str(path))
-        meta = next(reader)
-    except (OSError, StopIteration, RuntimeError) as error:
-        raise ValueError(f"{path}: cannot be read as a video ({str(error).splitlines()[0]})") from error
-    width, height = meta["size"]
-    fps = float(meta.get("fps") or 0)
-    if fps <= 0:
-        reader.close()
-        raise ValueError(f"{path}: has no frame rate")
-    info = {"fps": fps, "size": (width, height), "frames": int(round(float(meta.get("duration") or 0) * fps))}
+    reader, info = _open_reader(path)
+    width, height = info["size"]
 
     def frames() -> Iterator[np.ndarray]:
         try:
@@ -219,6 +208,31 @@ def stream_video(path: Path) -> tuple[dict, Iterator[np.ndarray]]:
             reader.close()
 
     return info, frames()
+
+
+def video_info(path: Path) -> dict:
+    """A video's ``fps`` (float), ``size`` ((width, height)) and ``frames`` (an estimate from its
+    duration), read from its header; the decoder is stopped straight away."""
+    reader, info = _open_reader(path)
+    reader.close()
+    return info
+
+
+def _open_reader(path: Path):
+    """imageio-ffmpeg's frame reader, started, and the video's properties."""
+    import imageio_ffmpeg
+
+    try:
+        reader = imageio_ffmpeg.read_frames(str(path))
+        meta = next(reader)
+    except (OSError, StopIteration, RuntimeError) as error:
+        raise ValueError(f"{path}: cannot be read as a video ({str(error).splitlines()[0]})") from error
+    fps = float(meta.get("fps") or 0)
+    if fps <= 0:
+        reader.close()
+        raise ValueError(f"{path}: has no frame rate")
+    frames = int(round(float(meta.get("duration") or 0) * fps))
+    return reader, {"fps": fps, "size": tuple(meta["size"]), "frames": frames}
 
 
 def read_audio(path: Path, sample_rate: int = 16000) -> np.ndarray:
