@@ -9,6 +9,16 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+# x264 at superfast with macroblock-tree rate control and a 10-frame lookahead put back (both are
+# what veryfast has over superfast for a static-camera talking head): 30% less encoder CPU than
+# veryfast for 20% larger files at the same CRF (PSNR 45.6 against 45.9 dB on the 10 s benchmark
+# sentence); plain superfast doubles the size. One encoder thread: the renderer keeps the other
+# core busy, and x264's frame threads only pre-empt it (0.50 s against 0.51-0.61 s for `say`).
+X264_OPTIONS = ["-preset", "superfast", "-x264-params", "mbtree=1:rc-lookahead=10:threads=1"]
+# ffmpeg's AAC with the fast coder: half the CPU of the default two-loop search, and on espeak's
+# 22 kHz speech at 96 kb/s no worse (SNR 40.5 dB against 39.3 dB after decoding).
+AAC_OPTIONS = ["-b:a", "96k", "-aac_coder", "fast"]
+
 
 def write_wav(path: Path, audio: np.ndarray, sample_rate: int) -> None:
     """Write 16-bit mono PCM.
@@ -70,8 +80,7 @@ class VideoWriter:
             quality=None,
             macro_block_size=2,
             ffmpeg_log_level="error",
-            output_params=["-crf", str(crf), "-preset", "veryfast", "-movflags", "+faststart"]
-            + (["-b:a", "96k"] if audio else []),
+            output_params=["-crf", str(crf), *X264_OPTIONS, "-movflags", "+faststart"] + (AAC_OPTIONS if audio else []),
             audio_path=str(audio) if audio else None,
             audio_codec="aac" if audio else None,
         )

@@ -7,7 +7,7 @@ import subprocess
 import tempfile
 from pathlib import Path
 
-from synthesis.media import VideoWriter, write_wav
+from synthesis.media import AAC_OPTIONS, VideoWriter, write_wav
 
 
 def write_synthesis(result, path: Path, modality: str = "av") -> None:
@@ -44,8 +44,7 @@ def _encode_m4a(wav: Path, out: Path) -> None:
             str(wav),
             "-c:a",
             "aac",
-            "-b:a",
-            "96k",
+            *AAC_OPTIONS,
             "-movflags",
             "+faststart",
             str(out),

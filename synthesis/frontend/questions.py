@@ -70,10 +70,12 @@ class Question:
     ask: Callable[[Context], bool]
 
 
-def _viseme(name: str) -> set[str]:
+@cache
+def _viseme(name: str) -> frozenset[str]:
+    # Cached: every viseme question of every context asks it again of the same few phone names.
     if name in (PAUSE, OUTSIDE):
-        return {"pause"}
-    return set(phone_class(name))
+        return frozenset({"pause"})
+    return frozenset(phone_class(name))
 
 
 @cache
@@ -116,8 +118,19 @@ def question_set(inventory: tuple[str, ...]) -> tuple[Question, ...]:
     return tuple(questions)
 
 
-def answer_matrix(contexts: list[Context], questions: tuple[Question, ...]) -> np.ndarray:
-    """Answers of shape (n_contexts, n_questions), bool."""
-    return np.array([[q.ask(c) for q in questions] for c in contexts], dtype=bool).reshape(
-        len(contexts), len(questions)
+def answer_matrix(
+    contexts: list[Context], questions: tuple[Question, ...], columns: np.ndarray | None = None
+) -> np.ndarray:
+    """Answers of shape (n_contexts, n_questions), bool.
+
+    ``columns`` (int indices) limits the work to the questions some tree asks: at synthesis time
+    that is under half of them, and the other columns are left False.
+    """
+    if columns is None:
+        columns = np.arange(len(questions))
+    asked = [questions[j] for j in columns]
+    answers = np.zeros((len(contexts), len(questions)), bool)
+    answers[:, columns] = np.array([[q.ask(c) for q in asked] for c in contexts], dtype=bool).reshape(
+        len(contexts), len(asked)
     )
+    return answers

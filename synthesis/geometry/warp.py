@@ -107,17 +107,30 @@ def rasterise(points: np.ndarray, triangles: np.ndarray, size: tuple[int, int], 
 
 
 def _rasterise_labels(points, triangles, size, origin) -> np.ndarray:
-    """As :func:`rasterise`, but triangle t is labelled t + 1 and uncovered pixels 0, in 16 bits
-    (half the memory traffic of 32-bit labels, and no -1 to fill first)."""
+    """As :func:`rasterise`, but triangle t is labelled t + 1 and uncovered pixels 0, in 8 bits
+    when there are fewer than 255 triangles and 16 otherwise (less memory traffic than 32-bit
+    labels, no -1 to fill first, and 8-bit labels can index tables with ``cv2.LUT``)."""
     if len(triangles) >= 65535:
         raise ValueError(f"{len(triangles)} triangles exceed 16-bit labels")
     width, height = size
-    labels = np.zeros((height, width), np.uint16)
+    labels = np.zeros((height, width), np.uint8 if len(triangles) < 255 else np.uint16)
     pts = np.round((np.asarray(points, float) - np.asarray(origin, float)) * 16).astype(np.int32)
     polygons = pts[np.asarray(triangles)]  # (T, 3, 2): one gather instead of one per triangle
     for label, polygon in enumerate(polygons, start=1):
         cv2.fillConvexPoly(labels, polygon, label, lineType=cv2.LINE_8, shift=4)
     return labels
+
+
+def _gather(tables: np.ndarray, labels: np.ndarray) -> list[np.ndarray]:
+    """Each row of ``tables`` (k, n_labels) looked up at ``labels``: k arrays shaped like ``labels``.
+
+    ``cv2.LUT`` for 8-bit labels (about twice as fast as ``np.take`` here), ``np.take`` otherwise.
+    """
+    if labels.dtype == np.uint8:
+        padded = np.zeros((len(tables), 1, 256), np.float32)
+        padded[:, 0, : tables.shape[1]] = tables
+        return [cv2.LUT(labels, row) for row in padded]
+    return [np.take(row, labels) for row in tables]
 
 
 def warp_into(
@@ -145,30 +158,27 @@ def warp_into(
         Soften the mesh's outline over about one pixel.
     """
     height, width = canvas.shape[:2]
-    x0 = max(int(np.floor(dst[:, 0].min())) - 1, 0)
-    y0 = max(int(np.floor(dst[:, 1].min())) - 1, 0)
-    x1 = min(int(np.ceil(dst[:, 0].max())) + 2, width)
-    y1 = min(int(np.ceil(dst[:, 1].max())) + 2, height)
+    dst = np.asarray(dst, float)
+    (x0, y0), (x1, y1) = np.floor(dst.min(0)).astype(int) - 1, np.ceil(dst.max(0)).astype(int) + 2
+    x0, y0, x1, y1 = max(x0, 0), max(y0, 0), min(x1, width), min(y1, height)
     if x1 <= x0 or y1 <= y0:
         return canvas
     labels = _rasterise_labels(dst, triangles, (x1 - x0, y1 - y0), (x0, y0))
-    # Affines relative to the box's origin, one coefficient array each (a leading row of zeros for
-    # uncovered pixels, label 0), gathered by label and combined with broadcast pixel offsets.
-    box_dst = np.asarray(dst, float) - (x0, y0)
-    affines = triangle_affines(np.asarray(src, float), box_dst, triangles).astype(np.float32)
-    coefficients = np.concatenate([np.zeros((1, 6), np.float32), affines.reshape(-1, 6)]).T.copy()
+    # One table row per affine coefficient (relative to the box's origin) and one for coverage,
+    # with a leading column of zeros for uncovered pixels (label 0); each is gathered by label, and
+    # the coefficients are combined with broadcast pixel offsets.
+    affines = triangle_affines(np.asarray(src, float), dst - (x0, y0), triangles)
+    tables = np.zeros((7, len(triangles) + 1), np.float32)
+    tables[:6, 1:] = affines.reshape(-1, 6).T
+    tables[6, 1:] = 1
+    if skip is not None and len(skip):
+        tables[6, np.asarray(skip) + 1] = 0
+    a00, a01, a02, a10, a11, a12, alpha = _gather(tables, labels)
     xs = np.arange(x1 - x0, dtype=np.float32)[None, :]
     ys = np.arange(y1 - y0, dtype=np.float32)[:, None]
-    a00, a01, a02, a10, a11, a12 = (np.take(c, labels) for c in coefficients)
     map_x = a00 * xs + a01 * ys + a02
     map_y = a10 * xs + a11 * ys + a12
-    keep = np.ones(len(triangles) + 1, bool)
-    keep[0] = False  # label 0: no triangle
-    if skip is not None and len(skip):
-        keep[np.asarray(skip) + 1] = False
-    inside = keep[labels]
     warped = cv2.remap(image, map_x, map_y, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
-    alpha = inside.astype(np.float32)
     if feather:
         # Pixels on the inner side of the outline get partial coverage; nothing spills outside.
         alpha = cv2.blur(alpha, (3, 3)) * alpha

@@ -209,6 +209,11 @@ class CATStream:
     def n_leaves(self) -> int:
         return sum(tree.n_leaves for trees in self.trees_ for tree in trees)
 
+    def asked_questions(self) -> np.ndarray:
+        """Indices of the questions some tree of this stream asks, sorted: ndarray of int."""
+        asked = [tree.question[tree.question >= 0] for trees in self.trees_ for tree in trees]
+        return np.unique(np.concatenate([np.zeros(0, int), *asked]))
+
 
 def _scatter(index: np.ndarray, values: np.ndarray, n: int) -> np.ndarray:
     out = np.zeros((n, values.shape[1]))

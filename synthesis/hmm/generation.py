@@ -76,7 +76,8 @@ def generate_trajectory(
     static : ndarray of shape (T, D)
     phone_frames : list of int
     """
-    answers = answer_matrix(contexts, question_set(inventory))
+    asked = np.union1d(stream.asked_questions(), duration.asked_questions())
+    answers = answer_matrix(contexts, question_set(inventory), asked)
     durations, _ = duration.predict(answers, 0, lam)  # (n_phones, n_states)
     durations = np.maximum(durations, 0.2)
     if phone_frames is None:

@@ -1,3 +1,5 @@
+import numpy as np
+
 from synthesis.frontend import analyse
 from synthesis.frontend.labels import TimedPhone, contexts, transfer_words
 from synthesis.frontend.questions import answer_matrix, question_set
@@ -60,3 +62,17 @@ def test_questions_answer_as_expected():
     assert ask("stressed", 2) and not ask("stressed", 1)
     assert ask("phone-viseme-bilabial", 1) and ask("word-initial", 1)
     assert not ask("phone-is-vowel", 1)
+
+
+def test_answers_limited_to_asked_columns_match_the_full_matrix():
+    seq = phones([("_", -1), ("m", 0), ("'u:", 0), ("s", 1), ("_", 0)])
+    ctx = contexts(seq)
+    questions = question_set(("m", "pau", "u:", "s"))
+    full = answer_matrix(ctx, questions)
+    asked = np.array([0, 5, 17, len(questions) - 1, *np.flatnonzero(full.any(0))[:20]])
+    asked = np.unique(asked)
+    part = answer_matrix(ctx, questions, asked)
+    assert (part[:, asked] == full[:, asked]).all()
+    others = np.setdiff1d(np.arange(len(questions)), asked)
+    assert not part[:, others].any()
+    assert full[:, others].any()  # the left-out columns did have answers to leave out

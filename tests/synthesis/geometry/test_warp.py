@@ -1,7 +1,9 @@
+import cv2
 import numpy as np
+import pytest
 from numpy.testing import assert_allclose
 
-from synthesis.geometry import PiecewiseAffineWarp, triangle_affines
+from synthesis.geometry import PiecewiseAffineWarp, triangle_affines, warp_into
 
 
 def grid_mesh(size):
@@ -64,3 +66,50 @@ def test_a_degenerate_triangle_maps_to_its_first_vertex():
     src = np.array([[5.0, 6], [7, 8], [9, 1]])
     affines = triangle_affines(src, dst, np.array([[0, 1, 2]]))
     assert_allclose(affines[0], [[0, 0, 5], [0, 0, 6]])
+
+
+def fine_grid_mesh(size, cells):
+    """A (cells x cells) grid of squares, two triangles each: 2 * cells**2 triangles."""
+    ticks = np.linspace(0, size - 1, cells + 1)
+    points = np.array([[x, y] for y in ticks for x in ticks], float)
+    n = cells + 1
+    triangles = []
+    for r in range(cells):
+        for c in range(cells):
+            a, b, d, e = r * n + c, r * n + c + 1, (r + 1) * n + c, (r + 1) * n + c + 1
+            triangles += [[a, b, e], [a, e, d]]
+    return points, np.array(triangles)
+
+
+@pytest.mark.parametrize("cells", [4, 12])  # 32 triangles (8-bit labels) and 288 (16-bit labels)
+def test_warp_into_agrees_with_the_full_frame_warp(rng, cells):
+    # Independent path: PiecewiseAffineWarp rasterises the whole frame into int32 labels and
+    # gathers with NumPy; warp_into works in the mesh's box with 8- or 16-bit labels.
+    size = 64
+    src, triangles = fine_grid_mesh(size, cells)
+    dst = src * 0.6 + [12.3, 9.7] + rng.normal(0, 0.4, src.shape)
+    image = rng.random((size, size, 3)).astype(np.float32) * 255
+    full_frame = PiecewiseAffineWarp(triangles, (size, size))
+    expected = full_frame.warp(image, src, dst)
+    map_x, map_y, index = full_frame.maps(src, dst)
+    canvas = warp_into(np.zeros((size, size, 3), np.float32), image, src, dst, triangles, feather=False)
+    inside = index >= 0
+    # Where the source position falls off the image the two border rules differ by design
+    # (constant there, replicated here); compare everywhere else.
+    sampled = inside & (map_x >= 0) & (map_y >= 0) & (map_x <= size - 1) & (map_y <= size - 1)
+    assert sampled.sum() > 1000
+    assert_allclose(canvas[sampled], expected[sampled], atol=1e-2)
+    assert (canvas[~inside] == 0).all()
+
+
+def test_warp_into_leaves_skipped_triangles_transparent(rng):
+    src, triangles = grid_mesh(48)
+    image = np.full((48, 48, 3), 200, np.float32)
+    canvas = warp_into(np.full((48, 48, 3), 7, np.float32), image, src, src, triangles, skip=[8], feather=False)
+    index = PiecewiseAffineWarp(triangles, (48, 48)).triangle_map(src)
+    # The skipped triangle's interior keeps the canvas; the others show the image.
+    interior = cv2.erode((index == 8).astype(np.uint8), np.ones((3, 3), np.uint8)).astype(bool)
+    assert interior.sum() > 20
+    # (OpenCV's blend divides by alpha + (1 - alpha) + 1e-5: a relative error of 1e-5)
+    assert_allclose(canvas[interior], 7, rtol=1e-4)
+    assert np.isclose(canvas[(index >= 0) & (index != 8)], 200, rtol=1e-4).mean() > 0.95
