@@ -5,7 +5,9 @@
 Encodes every frame of the corpus with base, decomp and regions and prints: R^2 of the true yaw
 and pitch on the two pose parameters (and on the base model's best two single modes), the largest
 inner-lip gap change when a pose parameter sweeps +-2 sd, R^2 of the eyelid closure on the blink
-parameter (and on the base model's best single mode), and the regions model's leakage.
+parameter (and on the base model's best single mode), the ceiling for any one coordinate of a
+model (R^2 of the closure on all of its parameters at once: no linear combination of them, so no
+re-parameterisation of the same model, predicts it better), and the regions model's leakage.
 """
 
 from __future__ import annotations
@@ -55,16 +57,19 @@ def main() -> None:
                 r_squared(params[:, [yaw_mode, pitch_mode]], truth["yaw"]),
                 r_squared(params[:, [yaw_mode, pitch_mode]], truth["pitch"]),
             )
+            ceiling = r_squared(params, truth["eyelid_closure"])
             print(
                 f"base: best single mode for yaw mode{yaw_mode + 1} R2={yaw_r2:.3f}, pitch mode{pitch_mode + 1} "
                 f"R2={pitch_r2:.3f}; those two together: yaw R2={both[0]:.3f}, pitch R2={both[1]:.3f}; "
-                f"eyelid closure: mode{blink_mode + 1} R2={blink_r2:.3f} (blink clip alone {clip_r2:.3f})"
+                f"eyelid closure: mode{blink_mode + 1} R2={blink_r2:.3f} (blink clip alone {clip_r2:.3f}), ceiling over all "
+                f"{model.n_modes} parameters {ceiling:.3f}"
             )
             continue
         yaw = r_squared(params[:, :2], truth["yaw"])
         pitch = r_squared(params[:, :2], truth["pitch"])
         gaps = [lip_gap_change(model, i) for i in range(2)]
         blink = r_squared(params[:, [2]], truth["eyelid_closure"])
+        ceiling = r_squared(params, truth["eyelid_closure"])
         blink_clip_r2 = r_squared(blink_params[:, [2]], blink_truth["eyelid_closure"])
         per_emotion = []
         for name in corpus.index["emotions"]:
@@ -74,7 +79,8 @@ def main() -> None:
         print(
             f"{kind}: pose yaw R2={yaw:.3f} pitch R2={pitch:.3f}; lip-gap change over +-2 sd: "
             f"pose1 {gaps[0]:.3f} px, pose2 {gaps[1]:.3f} px; blink R2={blink:.3f} over all frames, "
-            f"{blink_clip_r2:.3f} on the blink clip; within emotions: {', '.join(per_emotion)}"
+            f"{blink_clip_r2:.3f} on the blink clip; within emotions: {', '.join(per_emotion)}; ceiling over all "
+            f"{model.n_modes} parameters {ceiling:.3f}"
         )
         if kind == "regions":
             leak = region_leakage(model)

@@ -50,3 +50,26 @@ def rerun_on_one_core() -> None:
         return
     env = {**os.environ, **SINGLE_THREAD, PINNED_FLAG: "1"}
     sys.exit(subprocess.run([*one_core_prefix(), sys.executable, *sys.argv], env=env).returncode)
+
+
+def reference_seconds(repeats: int = 3) -> float:
+    """Best time of a fixed single-threaded workload (interpreted loop, small matrix products).
+
+    This machine's speed swings by about 30% within minutes (a shared virtual machine); printed
+    beside a benchmark, it tells a slow hour from a slow change.
+    """
+    import time
+
+    import numpy as np
+
+    matrix = np.random.default_rng(0).random((200, 200))
+    best = float("inf")
+    for _ in range(repeats):
+        start = time.perf_counter()
+        for _ in range(100):
+            matrix @ matrix
+        total = 0
+        for i in range(500_000):
+            total += i
+        best = min(best, time.perf_counter() - start)
+    return best

@@ -1,6 +1,6 @@
 """How long ``say`` takes for a 10-second sentence at 256x256, beyond start-up (issue 5).
 
-    .venv/bin/python benchmarks/say_speed.py [--voice var/voices/default] [--repeats 5]
+    .venv/bin/python benchmarks/say_speed.py [--voice var/voices/default] [--repeats 20]
 
 Start-up (imports, loading the voice) is timed separately; the figure that counts is the time from
 text to a finished MP4 (front-end, CAT-HMM generation, MLPG, rendering, H.264/AAC encoding and
@@ -33,10 +33,10 @@ TEXT = (
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--voice", type=Path, default=ROOT / "var" / "voices" / "default")
-    parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--repeats", type=int, default=20)
     args = parser.parse_args()
     start = time.perf_counter()
-    from machine import describe
+    from machine import describe, reference_seconds
 
     from synthesis.output import write_synthesis
     from synthesis.voice import Synthesizer
@@ -55,16 +55,16 @@ def main() -> None:
                 times.append(t2 - t0)
                 stages.append((t1 - t0, t2 - t1))
     seconds = result.n_frames / result.fps
-    best = min(times)
+    best, median = min(times), sorted(times)[len(times) // 2]
     generate, render = stages[times.index(best)]
     print(
         f"date: {datetime.date.today()}  machine: {describe()}  voice: {args.voice} ({synthesizer.voice.aam.kind} AAM)"
     )
-    print(f"start-up (imports + loading the voice): {startup:.2f} s")
+    print(f"start-up (imports + loading the voice): {startup:.2f} s; reference workload {reference_seconds():.3f} s")
     print(f"sentence: {seconds:.1f} s, {result.n_frames} frames at 256x256, {result.fps:g} fps")
     print(
-        f"text -> MP4: best {best:.3f} s of {args.repeats} (generation {generate:.3f} s, render + encode "
-        f"{render:.3f} s); real-time factor {best / seconds:.3f}"
+        f"text -> MP4: best {best:.3f} s of {args.repeats}, median {median:.3f} s (best run: generation "
+        f"{generate:.3f} s, render + encode {render:.3f} s); real-time factor {best / seconds:.3f}"
     )
 
 

@@ -320,7 +320,6 @@ class AAM:
         params: np.ndarray,
         size: tuple[int, int] | int | None = None,
         placement: np.ndarray | None = None,
-        canvas: np.ndarray | None = None,
         texture: np.ndarray | None = None,
     ) -> np.ndarray:
         """An RGB frame for parameters c.
@@ -339,28 +338,12 @@ class AAM:
         -------
         ndarray of shape (height, width, 3), uint8
         """
-        backdrop = self.backdrop_
-        scale = 1.0
-        if size is not None:
-            width, height = (size, size) if np.isscalar(size) else size
-            if (width, height) != (backdrop.shape[1], backdrop.shape[0]):
-                scale = width / backdrop.shape[1]
-                backdrop = cv2.resize(backdrop, (width, height), interpolation=cv2.INTER_AREA)
+        backdrop, backdrop_float, scale = self._backdrop(size)
         if placement is None:
             placement = self.placement_ * scale
-        if canvas is not None:
-            frame = canvas
-        elif scale == 1.0:
-            frame = self._backdrop_float().copy()
-        else:
-            frame = backdrop.astype(np.float32)
         params = np.asarray(params, float)
         shape = (self.mean_shape_.ravel() + params @ self.shape_modes_).reshape(-1, 2)
         image_shape = apply(placement, shape)
-        skip = None
-        if self.teeth_ is not None:
-            self.teeth_.paint(frame, shape, placement)
-            skip = self.openings_.get("lips_inner")
         basis = self._texture_basis()
         if texture is None:
             texture = self.textures(params[None])[0]
@@ -372,10 +355,27 @@ class AAM:
             ext = self.extension_
             ext_points = (ext["shape_mean"] + params @ ext["shape_modes"]).reshape(-1, 2)
             dst = np.vstack([image_shape, image_shape, apply(placement, ext_points)])
-        warp_into(frame, texture, basis["src"], dst, basis["triangles"], skip=skip)
+        frame = backdrop.copy()
+        height, width = frame.shape[:2]
+        # Only the face's box (with warp_into's margins) is composited in floating point; the rest
+        # of the frame is the backdrop as it is.
+        (x0, y0), (x1, y1) = np.floor(dst.min(0)).astype(int) - 1, np.ceil(dst.max(0)).astype(int) + 2
+        x0, y0, x1, y1 = max(x0, 0), max(y0, 0), min(x1, width), min(y1, height)
+        if x1 <= x0 or y1 <= y0:
+            return frame
+        region = backdrop_float[y0:y1, x0:x1].copy()
+        origin = np.array([x0, y0], float)
+        skip = None
+        if self.teeth_ is not None:
+            to_region = placement.copy()
+            to_region[:, 2] -= origin
+            self.teeth_.paint(region, shape, to_region)
+            skip = self.openings_.get("lips_inner")
+        warp_into(region, texture, basis["src"], dst - origin, basis["triangles"], skip=skip)
         # Negative values (extrapolated appearance) clip to 0 first; convertScaleAbs then rounds and
         # saturates at 255 in one pass.
-        return cv2.convertScaleAbs(cv2.max(frame, 0.0))
+        frame[y0:y1, x0:x1] = cv2.convertScaleAbs(cv2.max(region, 0.0))
+        return frame
 
     def textures(self, params: np.ndarray) -> np.ndarray:
         """The rendering textures of many frames: ndarray of shape (n, h, w, 3), float32.
@@ -398,10 +398,19 @@ class AAM:
             for p, texture in zip(chunk, self.textures(chunk), strict=True):
                 yield self.render(p, size, texture=texture)
 
-    def _backdrop_float(self) -> np.ndarray:
-        if getattr(self, "_backdrop_cache", None) is None:
-            self._backdrop_cache = self.backdrop_.astype(np.float32)
-        return self._backdrop_cache
+    def _backdrop(self, size=None) -> tuple[np.ndarray, np.ndarray, float]:
+        """The backdrop at an output size: uint8 (H, W, 3), float32 (H, W, 3), and the scale from
+        the training frames' size. Cached per size, since every frame of a clip starts from it."""
+        if size is None:
+            size = (self.backdrop_.shape[1], self.backdrop_.shape[0])
+        width, height = (size, size) if np.isscalar(size) else size
+        cache = self.__dict__.setdefault("_backdrop_cache", {})
+        if (width, height) not in cache:
+            backdrop = self.backdrop_
+            if (width, height) != (backdrop.shape[1], backdrop.shape[0]):
+                backdrop = cv2.resize(backdrop, (int(width), int(height)), interpolation=cv2.INTER_AREA)
+            cache[(width, height)] = (backdrop, backdrop.astype(np.float32), width / self.backdrop_.shape[1])
+        return cache[(width, height)]
 
     def _texture_basis(self) -> dict:
         """The rendering texture as images: mean (h, w, 3) and one image per mode (M, h, w, 3),

@@ -92,15 +92,16 @@ class StaticTeeth:
         """Cavity and both rows composited for ``shape`` (model frame), seen through ``transform``
         (model frame -> output), over an output box of ``size`` whose top-left is ``origin``."""
         width, height = size
-        shift = np.array([[1, 0, -origin[0]], [0, 1, -origin[1]]], float)
-        to_box = _compose(shift, transform)
+        linear = transform[:, :2]
+        offset = transform[:, 2] - np.asarray(origin, float)
         layer = np.empty((height, width, 3), np.float32)
         layer[:] = self.cavity
         for sprite, displacement in zip(self.sprites, self.anchor_points(shape) - self.anchors, strict=True):
-            moved = _compose(to_box, np.array([[1, 0, displacement[0]], [0, 1, displacement[1]]], float))
+            # The sprite moved by its displacement in the model frame, then into the box.
+            moved = np.column_stack([linear, offset + linear @ displacement])
             placed = cv2.warpAffine(sprite, moved, (width, height), flags=cv2.INTER_LINEAR)
-            alpha = placed[..., 3:4]
-            layer = layer * (1 - alpha) + placed[..., :3] * alpha
+            alpha = np.ascontiguousarray(placed[..., 3])
+            layer = cv2.blendLinear(np.ascontiguousarray(placed[..., :3]), layer, alpha, 1 - alpha)
         return layer
 
     def paint(self, canvas: np.ndarray, shape: np.ndarray, placement: np.ndarray) -> None:
@@ -146,9 +147,3 @@ class StaticTeeth:
         out = np.array(appearance, np.float32, copy=True).reshape(-1, 3)
         out[inside] = values
         return out
-
-
-def _compose(outer: np.ndarray, inner: np.ndarray) -> np.ndarray:
-    """(2, 3) affine ``outer`` after ``inner``."""
-    full = np.vstack([inner, [0, 0, 1]])
-    return outer @ full
