@@ -2,8 +2,8 @@
 
     .venv/bin/python benchmarks/voice_quality.py [--voice var/voices/default] [--corpus var/corpus/default]
 
-Prints: lip-landmark RMSE of the model and of the per-phone mean-trajectory baseline; the
-lip-opening correlation; emotion recognition of synthesised clips by a classifier trained on
+Prints: lip-landmark RMSE of the model and of the per-phone mean-trajectory baseline, against the
+recorded landmarks as they are and with head pose factored out; the lip-opening correlation; emotion recognition of synthesised clips by a classifier trained on
 recorded clips; and where a 50/50 happy-sad interpolation lands on that classifier's scores.
 """
 
@@ -48,13 +48,14 @@ def main() -> None:
     voice = load_voice(args.voice)
     corpus = Corpus.open(args.corpus)
     print(f"date: {datetime.date.today()}  machine: {describe()}  voice: {args.voice} ({voice.aam.kind} AAM)")
-    report = trajectory_report(voice, corpus)
-    print(f"held-out sentences: {len(corpus.clips('speech', 'test'))} clips, {report.frames} frames")
-    print(
-        f"lip landmark RMSE: model {report.rmse_model:.3f} px, per-phone mean baseline {report.rmse_baseline:.3f} px "
-        f"-> {100 * report.improvement:.1f}% lower"
-    )
-    print(f"lip-opening correlation with the recording: {report.lip_opening_correlation:.3f}")
+    for pose_free, label in ((False, "recorded landmarks as they are"), (True, "head pose factored out")):
+        report = trajectory_report(voice, corpus, pose_free=pose_free)
+        print(f"held-out sentences: {len(corpus.clips('speech', 'test'))} clips, {report.frames} frames; {label}")
+        print(
+            f"  lip landmark RMSE: model {report.rmse_model:.3f} px, per-phone mean-trajectory baseline "
+            f"{report.rmse_baseline:.3f} px -> {100 * report.improvement:.1f}% lower; lip-opening correlation "
+            f"{report.lip_opening_correlation:.3f}"
+        )
 
     train = corpus.clips("speech", "train")
     features = np.stack([clip_features(recorded_shapes(voice, corpus, c)) for c in train])

@@ -1,8 +1,10 @@
 """Objective tests of a voice on held-out sentences (issue 5's acceptance figures).
 
 Trajectories: generated lip landmarks against the recorded ones, beside a baseline that plays
-each emotion's mean trajectory per phone, time-normalised. Expression: a linear classifier trained
-on recorded clips' landmark statistics recognises the emotion of synthesised clips.
+each emotion's mean parameter trajectory per phone, time-normalised, through the same AAM; both
+are decoded from parameters, so the AAM's own representation error counts against both alike.
+Expression: a linear classifier trained on recorded clips' landmark statistics recognises the
+emotion of synthesised clips.
 """
 
 from __future__ import annotations
@@ -36,14 +38,19 @@ def shapes_of(voice: Voice, params: np.ndarray, pose_free: bool) -> np.ndarray:
     return np.stack([voice.aam.decode(p)[0] for p in params])
 
 
+def recorded_params(voice: Voice, corpus: Corpus, clip: dict) -> np.ndarray:
+    """The AAM parameters of every frame of a recorded clip: (frames, n_modes)."""
+    landmarks = corpus.landmarks(clip)
+    images = corpus.frames(clip)
+    return np.array([voice.aam.encode(img, pts) for img, pts in zip(images, landmarks, strict=True)])
+
+
 def recorded_shapes(voice: Voice, corpus: Corpus, clip: dict, pose_free: bool = False) -> np.ndarray:
     """Model-frame shapes of a recorded clip: (frames, V, 2); with ``pose_free`` the clip is encoded
     with the AAM and decoded with its pose parameters zeroed."""
-    landmarks = corpus.landmarks(clip)
     if pose_free:
-        images = corpus.frames(clip)
-        params = np.array([voice.aam.encode(img, pts) for img, pts in zip(images, landmarks, strict=True)])
-        return shapes_of(voice, params, True)
+        return shapes_of(voice, recorded_params(voice, corpus, clip), True)
+    landmarks = corpus.landmarks(clip)
     return np.stack([voice.aam.to_model_frame(p) for p in landmarks[:, voice.aam.point_index_]])
 
 
@@ -73,31 +80,34 @@ def lip_opening(voice: Voice, shapes: np.ndarray) -> np.ndarray:
 
 
 class PhoneMeanBaseline:
-    """Each (emotion, phone)'s mean lip trajectory over the training sentences, time-normalised to
-    BASELINE_POINTS samples and stretched to each test phone's length."""
+    """Each (emotion, phone)'s mean AAM-parameter trajectory over the training sentences,
+    time-normalised to BASELINE_POINTS samples and stretched to each test phone's length.
 
-    def __init__(self, voice: Voice, corpus: Corpus, pose_free: bool = False):
-        lips = lip_points(voice)
+    It is played like the voice's own output: :meth:`predict` gives parameters, which are decoded
+    with the same AAM. Phones never seen with an emotion fall back to the phone over all emotions,
+    then to the mean over all phones.
+    """
+
+    def __init__(self, voice: Voice, corpus: Corpus):
         sums: dict = {}
         for clip in corpus.clips("speech", "train"):
-            shapes = recorded_shapes(voice, corpus, clip, pose_free)[:, lips]
+            params = recorded_params(voice, corpus, clip)
             for phone in clip_phones(corpus, clip):
-                a, b = int(phone.start * corpus.fps), max(int(np.ceil(phone.end * corpus.fps)), 1)
-                piece = shapes[min(a, len(shapes) - 1) : min(b, len(shapes))]
-                if not len(piece):
+                a, b = _phone_span(phone, corpus.fps, len(params))
+                if b <= a:
                     continue
-                normalised = _resample(piece, BASELINE_POINTS)
+                normalised = _resample(params[a:b], BASELINE_POINTS)
                 for key in ((clip["emotion"], _base(phone.name)), (None, _base(phone.name)), (None, None)):
                     total, count = sums.get(key, (0.0, 0))
                     sums[key] = (total + normalised, count + 1)
         self.means = {k: total / count for k, (total, count) in sums.items()}
-        self.lips = lips
+        self.n_modes = voice.aam.n_modes
 
     def predict(self, corpus: Corpus, clip: dict) -> np.ndarray:
-        out = np.zeros((clip["frames"], len(self.lips), 2))
+        """Parameters of every frame of ``clip``: ndarray of shape (frames, n_modes)."""
+        out = np.zeros((clip["frames"], self.n_modes))
         for phone in clip_phones(corpus, clip):
-            a, b = int(phone.start * corpus.fps), max(int(np.ceil(phone.end * corpus.fps)), 1)
-            a, b = min(a, clip["frames"] - 1), min(b, clip["frames"])
+            a, b = _phone_span(phone, corpus.fps, clip["frames"])
             if b <= a:
                 continue
             key = next(
@@ -107,6 +117,12 @@ class PhoneMeanBaseline:
             )
             out[a:b] = _resample(self.means[key], b - a)
         return out
+
+
+def _phone_span(phone, fps: float, n_frames: int) -> tuple[int, int]:
+    """The frames [a, b) a timed phone covers in a clip of ``n_frames``."""
+    a, b = int(phone.start * fps), max(int(np.ceil(phone.end * fps)), 1)
+    return min(a, n_frames - 1), min(b, n_frames)
 
 
 def _base(name: str) -> str:
@@ -136,17 +152,24 @@ class TrajectoryReport:
         return 1 - self.rmse_model / self.rmse_baseline
 
 
-def trajectory_report(voice: Voice, corpus: Corpus, pose_free: bool = True) -> TrajectoryReport:
+def trajectory_report(voice: Voice, corpus: Corpus, pose_free: bool = False) -> TrajectoryReport:
     """Lip-landmark RMSE (model frame, pixels) of the voice and of the baseline on the held-out
-    sentences, and the lip-opening correlation; by default with head pose factored out of both."""
-    baseline = PhoneMeanBaseline(voice, corpus, pose_free)
+    sentences, and the lip-opening correlation.
+
+    Both the voice's and the baseline's landmarks are decoded from their parameters. By default
+    they are compared with the recorded landmarks as they are. With ``pose_free`` the head-pose
+    parameters are zeroed in all three, and the recording is seen through the AAM: head motion is
+    not predictable from text, and it moves the projected lips.
+    """
+    baseline = PhoneMeanBaseline(voice, corpus)
     lips = lip_points(voice)
     errors_model, errors_base, open_gen, open_rec = [], [], [], []
     for clip in corpus.clips("speech", "test"):
         recorded = recorded_shapes(voice, corpus, clip, pose_free)
         generated = generate_for_clip(voice, corpus, clip, pose_free=pose_free)
+        played = shapes_of(voice, baseline.predict(corpus, clip), pose_free)
         errors_model.append(((generated[:, lips] - recorded[:, lips]) ** 2).sum(-1).ravel())
-        errors_base.append(((baseline.predict(corpus, clip) - recorded[:, lips]) ** 2).sum(-1).ravel())
+        errors_base.append(((played[:, lips] - recorded[:, lips]) ** 2).sum(-1).ravel())
         open_gen.append(lip_opening(voice, generated))
         open_rec.append(lip_opening(voice, recorded))
     rmse = np.sqrt(np.concatenate(errors_model).mean())
