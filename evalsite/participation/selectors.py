@@ -5,6 +5,7 @@ Nothing here names a system: stimuli are referred to by their opaque ``public_id
 
 from __future__ import annotations
 
+from django.db.models import Count, Q
 from django.urls import reverse
 
 from evalsite.participation.models import Assignment, Session
@@ -20,8 +21,13 @@ def session_by_token(token: str) -> Session | None:
 
 def progress(session: Session) -> dict:
     """Rated items done and in all (the practice item is not counted)."""
-    rows = session.assignments.filter(withdrawn=False).exclude(item__role=Item.Role.PRACTICE)
-    return {"done": rows.filter(answered__isnull=False).count(), "total": rows.count()}
+    # One query for both counts: next and responses send progress on every call.
+    counts = (
+        session.assignments.filter(withdrawn=False)
+        .exclude(item__role=Item.Role.PRACTICE)
+        .aggregate(done=Count("pk", filter=Q(answered__isnull=False)), total=Count("pk"))
+    )
+    return {"done": counts["done"], "total": counts["total"]}
 
 
 def item_payload(assignment: Assignment) -> dict:
