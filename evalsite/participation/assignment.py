@@ -66,7 +66,34 @@ class Fill:
         return self.target - self.fill
 
 
-def item_fills(study: Study, now: dt.datetime, *, exclude_session: Session | None = None) -> list[Fill]:
+@dataclass(frozen=True)
+class Fills:
+    """The fills of all of a study's rated items, as arrays of shape (n_items,), in item order.
+
+    Session starts read every item under the study's lock, so this is kept as arrays: building a
+    ``Fill`` per item and sorting them in Python was most of a start's time at 2,000 items.
+    """
+
+    item_id: np.ndarray
+    target: np.ndarray
+    complete: np.ndarray
+    reserved: np.ndarray
+    swapped: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.item_id)
+
+    def at(self, index: int) -> Fill:
+        return Fill(
+            int(self.item_id[index]),
+            int(self.target[index]),
+            int(self.complete[index]),
+            int(self.reserved[index]),
+            int(self.swapped[index]),
+        )
+
+
+def item_fills(study: Study, now: dt.datetime, *, exclude_session: Session | None = None) -> Fills:
     """The fill of every rated (test) item of ``study``, leaving one session's reservations out.
 
     Live reservations are read before the items' complete-rating counters: an answer committed
@@ -83,29 +110,42 @@ def item_fills(study: Study, now: dt.datetime, *, exclude_session: Session | Non
     )
     if exclude_session is not None:
         live = live.exclude(session=exclude_session)
-    reserved = {
-        row["item_id"]: (row["n"], row["s"])
-        for row in live.values("item_id").annotate(n=Count("id"), s=Count("id", filter=Q(swapped=True)))
-    }
-    rows = (
-        Item.objects.filter(study=study, role=Item.Role.TEST)
-        .order_by("id")
-        .values_list("id", "target_ratings", "complete_ratings", "complete_swapped")
-    )
-    return [
-        Fill(item_id, target, complete, reserved.get(item_id, (0, 0))[0], swapped + reserved.get(item_id, (0, 0))[1])
-        for item_id, target, complete, swapped in rows
-    ]
+    reserved_rows = np.array(
+        list(live.values("item_id").annotate(n=Count("id"), s=Count("id", filter=Q(swapped=True))).values_list(
+            "item_id", "n", "s"
+        )),
+        dtype=np.int64,
+    ).reshape(-1, 3)  # fmt: skip
+    rows = np.array(
+        list(
+            Item.objects.filter(study=study, role=Item.Role.TEST)
+            .order_by("id")
+            .values_list("id", "target_ratings", "complete_ratings", "complete_swapped")
+        ),
+        dtype=np.int64,
+    ).reshape(-1, 4)
+    item_id, target, complete, swapped = rows.T
+    reserved, reserved_swapped = np.zeros(len(rows), np.int64), np.zeros(len(rows), np.int64)
+    if len(reserved_rows):
+        # Items are in id order, so each reserved item's row is found by binary search.
+        where = np.searchsorted(item_id, reserved_rows[:, 0])
+        known = (where < len(item_id)) & (item_id[np.minimum(where, len(item_id) - 1)] == reserved_rows[:, 0])
+        reserved[where[known]] = reserved_rows[known, 1]
+        reserved_swapped[where[known]] = reserved_rows[known, 2]
+    return Fills(item_id, target, complete, reserved, swapped + reserved_swapped)
 
 
-def choose_items(
-    fills: list[Fill], count: int, rng: np.random.Generator, *, exclude: set[int] = frozenset()
-) -> list[Fill]:
+def choose_items(fills: Fills, count: int, rng: np.random.Generator, *, exclude: set[int] = frozenset()) -> list[Fill]:
     """The ``count`` items with room and the lowest fill; random among equals."""
-    candidates = [f for f in fills if f.room > 0 and f.item_id not in exclude]
+    fill = fills.complete + fills.reserved
+    open_ = fill < fills.target
+    if exclude:
+        open_ &= ~np.isin(fills.item_id, np.fromiter(exclude, np.int64, len(exclude)))
+    candidates = np.flatnonzero(open_)
     tiebreak = rng.random(len(candidates))
-    order = sorted(range(len(candidates)), key=lambda i: (candidates[i].fill, tiebreak[i]))
-    return [candidates[i] for i in order[:count]]
+    # Lowest fill first, the seeded draw breaking ties (np.lexsort sorts by its last key first).
+    order = np.lexsort((tiebreak, fill[candidates]))[:count]
+    return [fills.at(int(candidates[i])) for i in order]
 
 
 def choose_swapped(fill: Fill, rng: np.random.Generator) -> bool:

@@ -176,3 +176,58 @@ def test_the_order_is_reproducible_from_the_recorded_seed(clip_library, media_ro
         session = services.session_start(study=study, participant_id="same", consent=True, now=T0, seed=99).session
         orders.append([a.item.sentence.key for a in session.assignments.order_by("position")])
     assert orders[0] == orders[1] and sorted(orders[0]) == list("abcdef") and orders[0] != list("abcdef")
+
+
+def _reference_choice(fills: list[alloc.Fill], count, rng, exclude=frozenset()):
+    """The allocator's rule written out over Fill objects: items with room, lowest fill first,
+    ties broken by one seeded draw per candidate in item order."""
+    candidates = [f for f in fills if f.room > 0 and f.item_id not in exclude]
+    tiebreak = rng.random(len(candidates))
+    order = sorted(range(len(candidates)), key=lambda i: (candidates[i].fill, tiebreak[i]))
+    return [candidates[i] for i in order[:count]]
+
+
+@pytest.mark.django_db(False)
+@pytest.mark.parametrize("seed", range(20))
+def test_choice_over_arrays_matches_the_rule_over_items(seed):
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(1, 300))
+    target = rng.integers(1, 6, n)
+    complete = rng.integers(0, 6, n)  # some items over or at their target: no room
+    reserved = rng.integers(0, 3, n)
+    swapped = rng.integers(0, 3, n)
+    item_id = np.cumsum(rng.integers(1, 4, n))
+    fills = alloc.Fills(item_id, target, complete, reserved, swapped)
+    as_items = [fills.at(i) for i in range(n)]
+    exclude = set(rng.choice(item_id, size=min(n, 5), replace=False).tolist()) if seed % 2 else set()
+    count = int(rng.integers(1, 12))
+    chosen = alloc.choose_items(fills, count, np.random.default_rng(seed + 100), exclude=exclude)
+    expected = _reference_choice(as_items, count, np.random.default_rng(seed + 100), exclude)
+    assert chosen == expected
+    assert all(f.room > 0 and f.item_id not in exclude for f in chosen)
+
+
+def test_item_fills_count_live_reservations_per_item(clip_library, media_root):
+    add_stimuli(clip_library, systems=["full"], sentences=list("abcde"), emotions=["sad"])
+    study = create_study(
+        kind="realism",
+        systems=["full"],
+        sentences=list("abcde"),
+        emotions=["sad"],
+        ratings_per_item=4,
+        items_per_participant=2,
+    )
+    for i in range(3):
+        services.session_start(study=study, participant_id=f"p{i}", consent=True, now=T0, seed=i)
+    fills = alloc.item_fills(study, T0)
+    rated = Item.objects.filter(study=study, role=Item.Role.TEST)
+    assert list(fills.item_id) == sorted(rated.values_list("id", flat=True))
+    live = Counter(
+        Assignment.objects.filter(session__study=study, item__role=Item.Role.TEST).values_list("item_id", flat=True)
+    )
+    assert [int(n) for n in fills.reserved] == [live.get(int(i), 0) for i in fills.item_id]
+    assert fills.reserved.sum() == 6 and (fills.complete == 0).all()
+    # Leaving one session out removes exactly its two reservations.
+    first = Session.objects.get(study=study, participant_id="p0")
+    without = alloc.item_fills(study, T0, exclude_session=first)
+    assert fills.reserved.sum() - without.reserved.sum() == 2
