@@ -94,14 +94,14 @@ def session_next(request, body, token):
     session = _session(token)
     if not session.is_active:
         return JsonResponse({"item": None, "complete": True, "progress": selectors.progress(session)})
-    current = services.current_assignment(session)
+    current, upcoming = services.current_and_upcoming(session)
     if current is None:
         return JsonResponse({"item": None, "complete": True, "progress": selectors.progress(session)})
     return JsonResponse(
         {
             "item": selectors.item_payload(current),
             "progress": selectors.progress(session),
-            "preload": selectors.upcoming_stimuli(session, current),
+            "preload": selectors.preload_stimuli(session, upcoming),
         }
     )
 

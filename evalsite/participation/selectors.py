@@ -52,16 +52,11 @@ def item_payload(assignment: Assignment) -> dict:
     }
 
 
-def upcoming_stimuli(session: Session, after: Assignment, count: int = 1) -> list[dict]:
-    """``{"url", "media"}`` of the next items' stimuli, for the page to preload."""
-    rows = (
-        session.assignments.select_related("item__first", "item__second")
-        .filter(answered__isnull=True, withdrawn=False, position__gt=after.position)
-        .order_by("position")[:count]
-    )
+def preload_stimuli(session: Session, upcoming: list[Assignment]) -> list[dict]:
+    """``{"url", "media"}`` of the upcoming items' stimuli, for the page to preload."""
     kind = kind_of(session.study)
     return [
         {"url": reverse("stimulus-media", args=[stimulus.public_id]), "media": stimulus.media}
-        for row in rows
+        for row in upcoming
         for _, stimulus in kind.slot_stimuli(row.item, swapped=row.swapped)
     ]

@@ -156,8 +156,16 @@ def _touch(session: Session, now: dt.datetime) -> None:
 
 
 def current_assignment(session: Session, now: dt.datetime | None = None) -> Assignment | None:
-    """The assignment to show now (serving it if new).
+    """The assignment to show now (serving it if new); see :func:`current_and_upcoming`."""
+    return current_and_upcoming(session, now, upcoming=0)[0]
 
+
+def current_and_upcoming(
+    session: Session, now: dt.datetime | None = None, upcoming: int = 1
+) -> tuple[Assignment | None, list[Assignment]]:
+    """The assignment to show now (serving it if new), and the next ``upcoming`` after it.
+
+    Both come from one query, as the page preloads the next item's clips with every ``next``.
     When a participant returns after their reservations lapsed, an item that filled up meanwhile
     is withdrawn from them and, where possible, replaced by another item with room.
     """
@@ -168,17 +176,17 @@ def current_assignment(session: Session, now: dt.datetime | None = None) -> Assi
         # ordinary path takes no study-wide lock.
         study = _lock_study(session.study) if _lapsed(session, now) else session.study
         _reclaim(session, study, now)
-        pending = (
+        rows = list(
             session.assignments.select_related("item", "item__first", "item__second", "session__study")
             .filter(answered__isnull=True, withdrawn=False)
-            .order_by("position")
-            .first()
+            .order_by("position")[: 1 + upcoming]
         )
+        pending = rows[0] if rows else None
         if pending is not None and pending.served is None:
             pending.served = now
             pending.save(update_fields=["served"])
         _touch(session, now)
-        return pending
+        return pending, rows[1:]
 
 
 def _replace(session: Session, study: Study, now: dt.datetime) -> None:

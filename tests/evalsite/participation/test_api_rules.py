@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import itertools
+
 import pytest
 
 from evalsite.participation.models import Assignment, PlaybackEvent, Response, Session
@@ -233,3 +235,25 @@ def test_nul_characters_are_refused_not_failed_on(client, study):
     assert_error(post(client, f"/api/v1/studies/{study.slug}/sessions", body), 400, "invalid_participant")
     body = {"participant_id": "p2", "consent": True, "platform": {"STUDY_ID": "a\x00"}}
     assert_error(post(client, f"/api/v1/studies/{study.slug}/sessions", body), 400, "invalid_platform")
+
+
+def test_next_preloads_the_clips_of_the_item_after_it(client, study):
+    token = start(client, study)
+    shown = []
+    while True:
+        body = client.get(f"/api/v1/sessions/{token}/next").json()
+        if body["item"] is None:
+            break
+        shown.append(body)
+        item = body["item"]
+        answer = {
+            "item": item["id"],
+            "answer": item["choices"][0]["value"],
+            "response_ms": 500,
+            "played": watched(item),
+        }
+        assert post(client, f"/api/v1/sessions/{token}/responses", answer).status_code == 201
+    assert len(shown) >= 2
+    for this, following in itertools.pairwise(shown):
+        assert [p["url"] for p in this["preload"]] == [s["url"] for s in following["item"]["stimuli"]]
+    assert shown[-1]["preload"] == []
