@@ -12,9 +12,20 @@ import numpy as np
 # x264 at superfast with macroblock-tree rate control and a 10-frame lookahead put back (both are
 # what veryfast has over superfast for a static-camera talking head): 30% less encoder CPU than
 # veryfast for 20% larger files at the same CRF (PSNR 45.6 against 45.9 dB on the 10 s benchmark
-# sentence); plain superfast doubles the size. One encoder thread: the renderer keeps the other
-# core busy, and x264's frame threads only pre-empt it (0.50 s against 0.51-0.61 s for `say`).
-X264_OPTIONS = ["-preset", "superfast", "-x264-params", "mbtree=1:rc-lookahead=10:threads=1"]
+# sentence); plain superfast doubles the size.
+X264_PARAMS = "mbtree=1:rc-lookahead=10"
+# Frames up to this many pixels get one encoder thread: the renderer keeps the other core busy,
+# and x264's frame threads only pre-empt it (0.50 s against 0.51-0.61 s for `say` at 256x256).
+# Larger frames (an imported recording) leave x264 its own thread count.
+SINGLE_THREAD_PIXELS = 512 * 512
+
+
+def x264_options(size: tuple[int, int]) -> list[str]:
+    """ffmpeg's output options for libx264 at a frame size (width, height)."""
+    params = X264_PARAMS + (":threads=1" if size[0] * size[1] <= SINGLE_THREAD_PIXELS else "")
+    return ["-preset", "superfast", "-x264-params", params]
+
+
 # ffmpeg's AAC with the fast coder: half the CPU of the default two-loop search, and on espeak's
 # 22 kHz speech at 96 kb/s no worse (SNR 40.5 dB against 39.3 dB after decoding).
 AAC_OPTIONS = ["-b:a", "96k", "-aac_coder", "fast"]
@@ -80,7 +91,8 @@ class VideoWriter:
             quality=None,
             macro_block_size=2,
             ffmpeg_log_level="error",
-            output_params=["-crf", str(crf), *X264_OPTIONS, "-movflags", "+faststart"] + (AAC_OPTIONS if audio else []),
+            output_params=["-crf", str(crf), *x264_options(self.size), "-movflags", "+faststart"]
+            + (AAC_OPTIONS if audio else []),
             audio_path=str(audio) if audio else None,
             audio_codec="aac" if audio else None,
         )
