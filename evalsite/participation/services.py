@@ -223,9 +223,7 @@ def response_record(*, session: Session, item, answer, response_ms, played, now:
     item_id, answer, response_ms, played = _validated_body(item, answer, response_ms, played)
     _require_active(session)
     kind = kind_of(session.study)
-    # No savepoint when the caller's transaction encloses this one (the API view's does, so that
-    # the reply's progress is read in it): a failure here rolls the whole request back anyway.
-    with transaction.atomic(savepoint=False):
+    with transaction.atomic():
         lapsed = _lapsed(session, now)
         if lapsed:
             _lock_study(session.study)
