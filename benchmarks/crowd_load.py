@@ -4,6 +4,7 @@
     .venv/bin/python benchmarks/crowd_load.py --database sqlite --participants 200 --seconds 30
     .venv/bin/python benchmarks/crowd_load.py --database postgres --kill-server-at 10    # faults
     .venv/bin/python benchmarks/crowd_load.py --database postgres --restart-database-at 10
+    .venv/bin/python benchmarks/crowd_load.py --database postgres --think 5     # raters who watch first
 
 Starts its own database (PostgreSQL from scripts/ensure-postgres, or an SQLite file under var/bench),
 a study of 0-second-minimum clips (so that must-watch does not throttle the bots), and gunicorn on a
@@ -13,8 +14,10 @@ by a new one until the time is up. Afterwards it checks, in the database, that e
 got a 201 is stored exactly once, that no response exists that did not get a 201, and that no item
 has more complete ratings than its target. With --kill-server-at T it sends SIGKILL to gunicorn
 (master and workers) at T seconds and starts it again; with --restart-database-at T it restarts
-PostgreSQL; bots whose request failed retry it (the API is idempotent where it must be: a second
-answer is a 409, a second session start resumes).
+PostgreSQL. With --think T each bot spends 0.5-1.5 T seconds on an item before answering, as a
+rater watching a clip does, and the bots arrive over the first T seconds; without it they answer
+at once (the stress test). Bots whose request failed retry it (the API is idempotent where it
+must be: a second answer is a 409, a second session start resumes).
 """
 
 from __future__ import annotations
@@ -24,6 +27,7 @@ import asyncio
 import datetime as dt
 import json
 import os
+import random
 import signal
 import socket
 import subprocess
@@ -170,7 +174,7 @@ async def timed(stats: Stats, kind: str, call):
     return result
 
 
-async def participant(number: int, port: int, slug: str, stats: Stats, deadline: float):
+async def participant(number: int, port: int, slug: str, stats: Stats, deadline: float, think: float = 0.0):
     connection = Connection(port)
     pid = f"bot-{number}"
     try:
@@ -212,6 +216,8 @@ async def participant(number: int, port: int, slug: str, stats: Stats, deadline:
                     stats.completed += status == 200
                     return
                 item = body["item"]
+                if think:  # watching the clip and choosing: a random 0.5-1.5 times --think
+                    await asyncio.sleep(think * random.uniform(0.5, 1.5))
                 answer = {
                     "item": item["id"],
                     "answer": "3",
@@ -233,14 +239,16 @@ async def participant(number: int, port: int, slug: str, stats: Stats, deadline:
         connection.close()
 
 
-async def crowd(port: int, slug: str, n: int, seconds: float, stats: Stats, faults) -> float:
+async def crowd(port: int, slug: str, n: int, seconds: float, stats: Stats, faults, think: float = 0.0) -> float:
     start = time.perf_counter()
     deadline = start + seconds
     counter = iter(range(10**9))
 
     async def slot():
+        if think:  # with think time, arrivals spread over the first item's length, not all at once
+            await asyncio.sleep(random.uniform(0, think))
         while time.perf_counter() < deadline and not stats.full:
-            await participant(next(counter), port, slug, stats, deadline)
+            await participant(next(counter), port, slug, stats, deadline, think)
 
     tasks = [asyncio.create_task(slot()) for _ in range(n)]
     if faults is not None:
@@ -288,6 +296,12 @@ def main() -> None:
     parser.add_argument("--ratings", type=int, default=50)
     parser.add_argument("--kill-server-at", type=float, default=None)
     parser.add_argument("--restart-database-at", type=float, default=None)
+    parser.add_argument(
+        "--think",
+        type=float,
+        default=0.0,
+        help="seconds a participant spends on an item before answering (0: answer at once, the stress test)",
+    )
     args = parser.parse_args()
     from machine import describe
 
@@ -321,7 +335,7 @@ def main() -> None:
 
     fault_task = faults if (args.kill_server_at is not None or args.restart_database_at is not None) else None
     try:
-        elapsed = asyncio.run(crowd(port, slug, args.participants, args.seconds, stats, fault_task))
+        elapsed = asyncio.run(crowd(port, slug, args.participants, args.seconds, stats, fault_task, args.think))
     finally:
         os.killpg(server["process"].pid, signal.SIGTERM)
         server["process"].wait()
@@ -330,7 +344,7 @@ def main() -> None:
         f"date: {dt.date.today()}  machine: {describe()}  database: {args.database}  gunicorn: {args.workers} gthread workers x 4 threads"
     )
     print(
-        f"{args.participants} concurrent participants for {elapsed:.1f} s: {len(stats.accepted)} responses accepted ({len(stats.accepted) / elapsed:.0f}/s), {stats.completed} sessions completed"
+        f"{args.participants} concurrent participants (think time {args.think:g} s) for {elapsed:.1f} s: {len(stats.accepted)} responses accepted ({len(stats.accepted) / elapsed:.0f}/s), {stats.completed} sessions completed"
     )
     for kind, values in stats.latency.items():
         if values:
