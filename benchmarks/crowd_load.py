@@ -77,10 +77,15 @@ def environment(url: str) -> dict:
     }
 
 
+def migrate(url: str) -> None:
+    """Bring the database at ``url`` to the current schema, in a child process."""
+    subprocess.run([str(BIN / "python"), "manage.py", "migrate", "-v0"], cwd=ROOT, env=environment(url), check=True)
+
+
 def prepare(url: str, items: int, ratings: int) -> str:
     """Migrate and create the study in a child process (settings are read at start-up)."""
     env = environment(url)
-    subprocess.run([str(BIN / "python"), "manage.py", "migrate", "-v0"], cwd=ROOT, env=env, check=True)
+    migrate(url)
     code = f"""
 import django; django.setup()
 from tests.evalsite.factories import bare_stimuli, create_study

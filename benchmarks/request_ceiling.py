@@ -16,14 +16,13 @@ import asyncio
 import datetime as dt
 import os
 import signal
-import subprocess
 import sys
 import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from crowd_load import BIN, ROOT, Connection, database_url, environment, free_port, percentile, start_server
+from crowd_load import Connection, database_url, free_port, migrate, percentile, start_server
 
 
 async def hammer(port: int, connections: int, seconds: float) -> tuple[int, list[float], int]:
@@ -63,7 +62,7 @@ def main() -> None:
     from machine import describe
 
     url = database_url(args.database)
-    subprocess.run([str(BIN / "python"), "manage.py", "migrate", "-v0"], cwd=ROOT, env=environment(url), check=True)
+    migrate(url)
     port = free_port()
     server = start_server(url, port, args.workers)
     try:
