@@ -26,7 +26,7 @@ from synthesis.aam.procrustes import apply, generalised_procrustes, invert, simi
 from synthesis.aam.reference import ReferenceFrame
 from synthesis.aam.teeth import StaticTeeth
 from synthesis.aam.training import Sample, TrainingSet
-from synthesis.geometry import constrained_delaunay, triangles_inside, warp_into
+from synthesis.geometry import constrained_delaunay, mesh_box, triangles_inside, warp_into
 
 KINDS = ("base", "decomp", "regions", "full")
 OPENINGS = ("eye_left", "eye_right", "lips_inner")
@@ -356,13 +356,12 @@ class AAM:
             ext_points = (ext["shape_mean"] + params @ ext["shape_modes"]).reshape(-1, 2)
             dst = np.vstack([image_shape, image_shape, apply(placement, ext_points)])
         frame = backdrop.copy()
-        height, width = frame.shape[:2]
-        # Only the face's box (with warp_into's margins) is composited in floating point; the rest
-        # of the frame is the backdrop as it is.
-        (x0, y0), (x1, y1) = np.floor(dst.min(0)).astype(int) - 1, np.ceil(dst.max(0)).astype(int) + 2
-        x0, y0, x1, y1 = max(x0, 0), max(y0, 0), min(x1, width), min(y1, height)
-        if x1 <= x0 or y1 <= y0:
+        # Only the box warp_into paints is composited in floating point; the rest of the frame is
+        # the backdrop as it is.
+        box = mesh_box(dst, frame.shape[:2])
+        if box is None:
             return frame
+        x0, y0, x1, y1 = box
         region = backdrop_float[y0:y1, x0:x1].copy()
         origin = np.array([x0, y0], float)
         skip = None

@@ -137,6 +137,18 @@ def _gather(tables: np.ndarray, labels: np.ndarray) -> list[np.ndarray]:
     return [np.take(row, labels) for row in tables]
 
 
+def mesh_box(points: np.ndarray, shape: tuple[int, int]) -> tuple[int, int, int, int] | None:
+    """The pixel box (x0, y0, x1, y1), end-exclusive, that :func:`warp_into` paints for a mesh at
+    ``points`` (n, 2) in an image of ``shape`` (height, width): its bounds with a pixel of margin
+    each side, clipped to the image; None when nothing of it is inside."""
+    height, width = shape
+    (x0, y0), (x1, y1) = np.floor(points.min(0)).astype(int) - 1, np.ceil(points.max(0)).astype(int) + 2
+    x0, y0, x1, y1 = max(x0, 0), max(y0, 0), min(x1, width), min(y1, height)
+    if x1 <= x0 or y1 <= y0:
+        return None
+    return int(x0), int(y0), int(x1), int(y1)
+
+
 def warp_into(
     canvas: np.ndarray,
     image: np.ndarray,
@@ -161,12 +173,11 @@ def warp_into(
     feather : bool
         Soften the mesh's outline over about one pixel.
     """
-    height, width = canvas.shape[:2]
     dst = np.asarray(dst, float)
-    (x0, y0), (x1, y1) = np.floor(dst.min(0)).astype(int) - 1, np.ceil(dst.max(0)).astype(int) + 2
-    x0, y0, x1, y1 = max(x0, 0), max(y0, 0), min(x1, width), min(y1, height)
-    if x1 <= x0 or y1 <= y0:
+    box = mesh_box(dst, canvas.shape[:2])
+    if box is None:
         return canvas
+    x0, y0, x1, y1 = box
     labels = _rasterise_labels(dst, triangles, (x1 - x0, y1 - y0), (x0, y0))
     # One table row per affine coefficient (relative to the box's origin) and one for coverage,
     # with a leading column of zeros for uncovered pixels (label 0); each is gathered by label, and
