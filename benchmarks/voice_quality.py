@@ -38,6 +38,7 @@ def main() -> None:
     from synthesis.corpus import Corpus
     from synthesis.hmm.evaluation import (
         EmotionClassifier,
+        PhoneMeanBaseline,
         clip_features,
         generate_for_clip,
         recorded_shapes,
@@ -48,8 +49,9 @@ def main() -> None:
     voice = load_voice(args.voice)
     corpus = Corpus.open(args.corpus)
     print(f"date: {datetime.date.today()}  machine: {describe()}  voice: {args.voice} ({voice.aam.kind} AAM)")
+    baseline = PhoneMeanBaseline(voice, corpus)  # encodes every training frame: built once for both
     for pose_free, label in ((False, "recorded landmarks as they are"), (True, "head pose factored out")):
-        report = trajectory_report(voice, corpus, pose_free=pose_free)
+        report = trajectory_report(voice, corpus, pose_free=pose_free, baseline=baseline)
         print(f"held-out sentences: {len(corpus.clips('speech', 'test'))} clips, {report.frames} frames; {label}")
         print(
             f"  lip landmark RMSE: model {report.rmse_model:.3f} px, per-phone mean-trajectory baseline "

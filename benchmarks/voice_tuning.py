@@ -55,7 +55,7 @@ def main() -> None:
     from machine import describe
 
     from synthesis.corpus import Corpus
-    from synthesis.hmm.evaluation import trajectory_report
+    from synthesis.hmm.evaluation import PhoneMeanBaseline, trajectory_report
     from synthesis.voice import load_voice, train_voice
 
     work = ROOT / "var" / "bench" / "voice-tuning"
@@ -66,6 +66,7 @@ def main() -> None:
     n_valid = len(corpus.clips("speech", "test"))
     print(f"date: {datetime.date.today()}  machine: {describe()}  corpus: {args.corpus}")
     print(f"training sentences {n_train}, validation sentences {n_valid} (the held-out test sentences left out)")
+    baseline = None
     for factor in (float(f) for f in args.factors.split(",")):
         out = work / f"voice-mdl-{factor:g}"
         if out.exists():
@@ -73,8 +74,10 @@ def main() -> None:
         start = time.perf_counter()
         voice = train_voice(view, aam, out, mdl_factor=factor)
         seconds = time.perf_counter() - start
-        as_is = trajectory_report(voice, corpus)
-        pose_free = trajectory_report(voice, corpus, pose_free=True)
+        if baseline is None:  # it depends on the AAM only, which every factor shares
+            baseline = PhoneMeanBaseline(voice, corpus)
+        as_is = trajectory_report(voice, corpus, baseline=baseline)
+        pose_free = trajectory_report(voice, corpus, pose_free=True, baseline=baseline)
         print(
             f"MDL factor {factor:g}: {voice.stream.n_leaves()} leaves, trained in {seconds:.1f} s; validation lip RMSE "
             f"{as_is.rmse_model:.3f} px against the baseline's {as_is.rmse_baseline:.3f} ({100 * as_is.improvement:.1f}% "

@@ -152,16 +152,19 @@ class TrajectoryReport:
         return 1 - self.rmse_model / self.rmse_baseline
 
 
-def trajectory_report(voice: Voice, corpus: Corpus, pose_free: bool = False) -> TrajectoryReport:
+def trajectory_report(
+    voice: Voice, corpus: Corpus, pose_free: bool = False, baseline: PhoneMeanBaseline | None = None
+) -> TrajectoryReport:
     """Lip-landmark RMSE (model frame, pixels) of the voice and of the baseline on the held-out
     sentences, and the lip-opening correlation.
 
     Both the voice's and the baseline's landmarks are decoded from their parameters. By default
     they are compared with the recorded landmarks as they are. With ``pose_free`` the head-pose
     parameters are zeroed in all three, and the recording is seen through the AAM: head motion is
-    not predictable from text, and it moves the projected lips.
+    not predictable from text, and it moves the projected lips. ``baseline`` may be passed in when
+    one was built already (it encodes every training frame; both readings use the same one).
     """
-    baseline = PhoneMeanBaseline(voice, corpus)
+    baseline = baseline or PhoneMeanBaseline(voice, corpus)
     lips = lip_points(voice)
     errors_model, errors_base, open_gen, open_rec = [], [], [], []
     for clip in corpus.clips("speech", "test"):
