@@ -80,9 +80,6 @@ class Fills:
     reserved: np.ndarray
     swapped: np.ndarray
 
-    def __len__(self) -> int:
-        return len(self.item_id)
-
     def at(self, index: int) -> Fill:
         return Fill(
             int(self.item_id[index]),
