@@ -99,18 +99,27 @@ create_study(slug="load", kind="realism", systems=["full"], sentences=sentences,
     return "load"
 
 
-def start_server(url: str, port: int, workers: int) -> subprocess.Popen:
-    server = subprocess.Popen(
-        [str(BIN / "gunicorn"), "evalsite.wsgi", "--preload", "--bind", f"127.0.0.1:{port}", "--workers", str(workers), "--worker-class", "gthread", "--threads", "4", "--log-level", "warning", "--backlog", "2048"],
-        cwd=ROOT, env=environment(url), start_new_session=True,
-    )  # fmt: skip
+def start_server(url: str, port: int, workers: int, threads: int = 2, connections: int = 1000) -> subprocess.Popen:
+    """gunicorn with gthread workers; each takes at most ``connections`` keep-alive clients.
+
+    Without that cap one worker accepts nearly every connection of a crowd that arrives at once
+    and serves it on one core while the others idle (seen with top: one worker at 94% CPU, the
+    site's CPU a third idle), and throughput depends on which worker won the first second.
+    """
+    command = [str(BIN / "gunicorn"), "evalsite.wsgi", "--preload", "--bind", f"127.0.0.1:{port}", "--workers", str(workers), "--worker-class", "gthread", "--threads", str(threads), "--worker-connections", str(connections), "--log-level", "warning", "--backlog", "2048"]  # fmt: skip
+    process = subprocess.Popen(command, cwd=ROOT, env=environment(url), start_new_session=True)
     for _ in range(200):
         try:
             with socket.create_connection(("127.0.0.1", port), timeout=0.2):
-                return server
+                return process
         except OSError:
             time.sleep(0.05)
     raise RuntimeError("gunicorn did not start")
+
+
+def balanced_connections(clients: int, workers: int) -> int:
+    """A per-worker connection cap that spreads ``clients`` over the workers, with 10% to spare."""
+    return max(1, -(-clients * 11 // (10 * workers)))
 
 
 class Connection:
@@ -297,6 +306,7 @@ def main() -> None:
     parser.add_argument("--participants", type=int, default=200)
     parser.add_argument("--seconds", type=float, default=30)
     parser.add_argument("--workers", type=int, default=3)
+    parser.add_argument("--threads", type=int, default=2, help="threads per gunicorn worker")
     parser.add_argument("--items", type=int, default=2000)
     parser.add_argument("--ratings", type=int, default=50)
     parser.add_argument("--kill-server-at", type=float, default=None)
@@ -310,10 +320,11 @@ def main() -> None:
     args = parser.parse_args()
     from machine import describe
 
+    connections = balanced_connections(args.participants, args.workers)
     url = database_url(args.database)
     slug = prepare(url, args.items, args.ratings)
     port = free_port()
-    server = {"process": start_server(url, port, args.workers)}
+    server = {"process": start_server(url, port, args.workers, args.threads, connections)}
     stats = Stats()
     events = []
 
@@ -323,7 +334,9 @@ def main() -> None:
             os.killpg(server["process"].pid, signal.SIGKILL)
             server["process"].wait()
             events.append(f"SIGKILL to gunicorn at {time.perf_counter() - start:.1f} s")
-            server["process"] = await asyncio.to_thread(start_server, url, port, args.workers)
+            server["process"] = await asyncio.to_thread(
+                start_server, url, port, args.workers, args.threads, connections
+            )
             events.append(f"gunicorn serving again at {time.perf_counter() - start:.1f} s")
         if args.restart_database_at is not None and args.database == "postgres":
             await asyncio.sleep(args.restart_database_at)
@@ -346,7 +359,7 @@ def main() -> None:
         server["process"].wait()
     check = verify(url, slug, stats.accepted)
     print(
-        f"date: {dt.date.today()}  machine: {describe()}  database: {args.database}  gunicorn: {args.workers} gthread workers x 4 threads"
+        f"date: {dt.date.today()}  machine: {describe()}  database: {args.database}  gunicorn: {args.workers} gthread workers x {args.threads} threads, at most {connections} connections each"
     )
     print(
         f"{args.participants} concurrent participants (think time {args.think:g} s) for {elapsed:.1f} s: {len(stats.accepted)} responses accepted ({len(stats.accepted) / elapsed:.0f}/s), {stats.completed} sessions completed"

@@ -22,7 +22,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from crowd_load import Connection, database_url, free_port, migrate, percentile, start_server
+from crowd_load import Connection, balanced_connections, database_url, free_port, migrate, percentile, start_server
 
 
 async def hammer(port: int, connections: int, seconds: float) -> tuple[int, list[float], int]:
@@ -58,19 +58,22 @@ def main() -> None:
     parser.add_argument("--connections", type=int, default=200)
     parser.add_argument("--seconds", type=float, default=15)
     parser.add_argument("--workers", type=int, default=3)
+    parser.add_argument("--threads", type=int, default=2)
     args = parser.parse_args()
     from machine import describe
 
     url = database_url(args.database)
     migrate(url)
     port = free_port()
-    server = start_server(url, port, args.workers)
+    server = start_server(url, port, args.workers, args.threads, balanced_connections(args.connections, args.workers))
     try:
         count, latencies, failures = asyncio.run(hammer(port, args.connections, args.seconds))
     finally:
         os.killpg(server.pid, signal.SIGTERM)
         server.wait(timeout=30)
-    print(f"date: {dt.date.today()}  machine: {describe()}  database: {args.database}  workers: {args.workers}")
+    print(
+        f"date: {dt.date.today()}  machine: {describe()}  database: {args.database}  gunicorn: {args.workers} workers x {args.threads} threads"
+    )
     print(
         f"GET /healthz from {args.connections} connections for {args.seconds:g} s: {count / args.seconds:.0f} "
         f"requests/s, p50 {percentile(latencies, 0.5):.0f} ms, p95 {percentile(latencies, 0.95):.0f} ms, "

@@ -42,6 +42,16 @@ def parse_database_url(url: str) -> dict:
         return sqlite_config(Path(path[1:] if path.startswith("//") else path))
     if scheme in {"postgres", "postgresql", "pgsql"}:
         options = dict(parse_qsl(parts.query))
+        # Django turns psycopg's prepared statements off (for transaction-mode poolers). Its own
+        # queries are bound on the client and never prepared anyway; the participant API's hot
+        # reads (participation/rows.py) are, unless the URL says prepare_threshold=none.
+        threshold = options.pop("prepare_threshold", "5")
+        if threshold.lower() in ("", "none"):
+            options["prepare_threshold"] = None
+        elif threshold.isdigit():
+            options["prepare_threshold"] = int(threshold)
+        else:
+            raise ValueError(f"DATABASE_URL has prepare_threshold={threshold!r}: use a whole number or none")
         config = {
             "ENGINE": "django.db.backends.postgresql",
             "NAME": unquote(parts.path.lstrip("/")),

@@ -9,7 +9,6 @@ from __future__ import annotations
 import functools
 import json
 
-from django.db import transaction
 from django.http import JsonResponse
 from django.views.decorators.cache import never_cache
 from django.views.decorators.csrf import csrf_exempt
@@ -108,20 +107,16 @@ def session_next(request, body, token):
 
 @api_view("POST")
 def session_responses(request, body, token):
-    session = _session(token)
-    # One transaction for the answer and the reply's progress: if the database fails before the
-    # reply is ready, the answer is rolled back with it, never stored without a 201.
-    with transaction.atomic():
-        response = services.response_record(
-            session=session,
-            item=body.get("item"),
-            answer=body.get("answer"),
-            response_ms=body.get("response_ms"),
-            played=body.get("played", {}),
-        )
-        progress = selectors.progress(session)
+    recorded = services.response_record(
+        session=_session(token),
+        item=body.get("item"),
+        answer=body.get("answer"),
+        response_ms=body.get("response_ms"),
+        played=body.get("played", {}),
+    )
+    response = recorded.response
     return JsonResponse(
-        {"item": response.assignment.item_id, "answer": response.answer, "progress": progress}, status=201
+        {"item": response.assignment.item_id, "answer": response.answer, "progress": recorded.progress}, status=201
     )
 
 

@@ -14,8 +14,9 @@ import datetime as dt
 from dataclasses import dataclass
 
 import numpy as np
-from django.db.models import Count, Q
+from django.db.models import Q
 
+from evalsite.participation import rows
 from evalsite.participation.models import Assignment, Session
 from evalsite.studies.models import Item, Study
 
@@ -97,38 +98,16 @@ def item_fills(study: Study, now: dt.datetime, *, exclude_session: Session | Non
     in between is then counted twice (reserved and complete), never missed, so the allocator can
     under-assign by one for a moment but never over-assign.
     """
-    live = Assignment.objects.filter(
-        session__study=study,
-        session__status=Session.Status.ACTIVE,
-        session__last_seen__gt=live_since(study, now),
-        answered__isnull=True,
-        withdrawn=False,
-        item__role=Item.Role.TEST,
-    )
-    if exclude_session is not None:
-        live = live.exclude(session=exclude_session)
-    reserved_rows = np.array(
-        list(live.values("item_id").annotate(n=Count("id"), s=Count("id", filter=Q(swapped=True))).values_list(
-            "item_id", "n", "s"
-        )),
-        dtype=np.int64,
-    ).reshape(-1, 3)  # fmt: skip
-    rows = np.array(
-        list(
-            Item.objects.filter(study=study, role=Item.Role.TEST)
-            .order_by("id")
-            .values_list("id", "target_ratings", "complete_ratings", "complete_swapped")
-        ),
-        dtype=np.int64,
-    ).reshape(-1, 4)
-    item_id, target, complete, swapped = rows.T
-    reserved, reserved_swapped = np.zeros(len(rows), np.int64), np.zeros(len(rows), np.int64)
-    if len(reserved_rows):
+    live, items = rows.item_fill_rows(study, live_since(study, now), exclude_session)
+    live = np.array(live, dtype=np.int64).reshape(-1, 3)
+    item_id, target, complete, swapped = np.array(items, dtype=np.int64).reshape(-1, 4).T
+    reserved, reserved_swapped = np.zeros(len(item_id), np.int64), np.zeros(len(item_id), np.int64)
+    if len(live):
         # Items are in id order, so each reserved item's row is found by binary search.
-        where = np.searchsorted(item_id, reserved_rows[:, 0])
-        known = (where < len(item_id)) & (item_id[np.minimum(where, len(item_id) - 1)] == reserved_rows[:, 0])
-        reserved[where[known]] = reserved_rows[known, 1]
-        reserved_swapped[where[known]] = reserved_rows[known, 2]
+        where = np.searchsorted(item_id, live[:, 0])
+        known = (where < len(item_id)) & (item_id[np.minimum(where, len(item_id) - 1)] == live[:, 0])
+        reserved[where[known]] = live[known, 1]
+        reserved_swapped[where[known]] = live[known, 2]
     return Fills(item_id, target, complete, reserved, swapped + reserved_swapped)
 
 

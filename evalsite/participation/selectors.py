@@ -5,29 +5,24 @@ Nothing here names a system: stimuli are referred to by their opaque ``public_id
 
 from __future__ import annotations
 
-from django.db.models import Count, Q
 from django.urls import reverse
 
+from evalsite.participation import rows
 from evalsite.participation.models import Assignment, Session
 from evalsite.studies.kinds import kind_of
 from evalsite.studies.models import Item
 
 
 def session_by_token(token: str) -> Session | None:
+    """The session with this token and its study, or None."""
     if "\x00" in token or len(token) > 64:  # never a token; PostgreSQL refuses NUL in text
         return None
-    return Session.objects.select_related("study").filter(token=token).first()
+    return rows.session_by_token(token)
 
 
 def progress(session: Session) -> dict:
-    """Rated items done and in all (the practice item is not counted)."""
-    # One query for both counts: next and responses send progress on every call.
-    counts = (
-        session.assignments.filter(withdrawn=False)
-        .exclude(item__role=Item.Role.PRACTICE)
-        .aggregate(done=Count("pk", filter=Q(answered__isnull=False)), total=Count("pk"))
-    )
-    return {"done": counts["done"], "total": counts["total"]}
+    """``{"done", "total"}``: rated items answered and in all (the practice item is not counted)."""
+    return rows.progress(session)
 
 
 def item_payload(assignment: Assignment) -> dict:

@@ -16,6 +16,7 @@ from django.utils import timezone
 
 from evalsite.core.errors import BadRequest, Conflict, NotFound
 from evalsite.participation import assignment as alloc
+from evalsite.participation import rows
 from evalsite.participation.models import Assignment, PlaybackEvent, Response, Session
 from evalsite.studies.kinds import kind_of
 from evalsite.studies.models import Item, Study
@@ -69,6 +70,8 @@ def session_start(
         isinstance(v, str | int) and "\x00" not in str(k) + str(v) for k, v in platform.items()
     ):
         raise BadRequest("platform must be an object of strings", code="invalid_platform")
+    # The study's fixed items are read before its lock is taken: every start waits for that lock.
+    fixed = (alloc.practice_item(study), alloc.attention_items(study)) if consent else (None, [])
     with transaction.atomic():
         study = _lock_study(study)
         existing = Session.objects.filter(study=study, participant_id=participant_id).first()
@@ -102,21 +105,22 @@ def session_start(
         if not chosen:
             raise Conflict(f"study {study.slug!r} has all the ratings it needs", code="study_full")
         session.save()
-        _assign(session, chosen, rng)
+        _assign(session, chosen, *fixed, rng)
         return SessionStart(session, resumed=False)
 
 
-def _assign(session: Session, chosen: list[alloc.Fill], rng: np.random.Generator) -> None:
-    """Practice first, then the chosen items and the attention checks in a seeded random order
-    (an attention check is never the very first rated item)."""
+def _assign(
+    session: Session, chosen: list[alloc.Fill], practice: Item | None, checks: list[Item], rng: np.random.Generator
+) -> None:
+    """Practice first, then the chosen items and the attention ``checks`` in a seeded random
+    order (an attention check is never the very first rated item)."""
     study = session.study
     balanced = kind_of(study).counterbalanced
     rated = [(fill.item_id, alloc.choose_swapped(fill, rng) if balanced else False) for fill in chosen]
     rated = [rated[i] for i in rng.permutation(len(rated))]
-    for check in alloc.attention_items(study):
+    for check in checks:
         position = int(rng.integers(1, len(rated) + 1))
         rated.insert(position, (check.id, bool(rng.random() < 0.5) if balanced else False))
-    practice = alloc.practice_item(study)
     if practice is not None:
         rated.insert(0, (practice.id, False))
     Assignment.objects.bulk_create(
@@ -176,17 +180,13 @@ def current_and_upcoming(
         # ordinary path takes no study-wide lock.
         study = _lock_study(session.study) if _lapsed(session, now) else session.study
         _reclaim(session, study, now)
-        rows = list(
-            session.assignments.select_related("item", "item__first", "item__second", "session__study")
-            .filter(answered__isnull=True, withdrawn=False)
-            .order_by("position")[: 1 + upcoming]
-        )
-        pending = rows[0] if rows else None
+        found = rows.assignments(session, limit=1 + upcoming)
+        pending = found[0] if found else None
         if pending is not None and pending.served is None:
             pending.served = now
             pending.save(update_fields=["served"])
         _touch(session, now)
-        return pending, rows[1:]
+        return pending, found[1:]
 
 
 def _replace(session: Session, study: Study, now: dt.datetime) -> None:
@@ -213,11 +213,21 @@ def _validated_body(item, answer, response_ms, played) -> tuple[int, str, int, d
     return item, answer, response_ms, {k: float(v) for k, v in played.items()}
 
 
-def response_record(*, session: Session, item, answer, response_ms, played, now: dt.datetime | None = None) -> Response:
+@dataclass
+class RecordedResponse:
+    response: Response
+    progress: dict  # the session's progress with this answer counted (selectors.progress)
+
+
+def response_record(
+    *, session: Session, item, answer, response_ms, played, now: dt.datetime | None = None
+) -> RecordedResponse:
     """Record the answer to the item being shown; refuse anything else before writing.
 
     Raises ``BadRequest`` (malformed, not assigned, not a choice, answered sooner than the clips
-    allow), ``Conflict`` (answered already, not the current item, place lost).
+    allow), ``Conflict`` (answered already, not the current item, place lost). The progress comes
+    from the same transaction: if the database fails before it is read, the answer is rolled
+    back with it and never stored without its acknowledgement.
     """
     now = _now(now)
     item_id, answer, response_ms, played = _validated_body(item, answer, response_ms, played)
@@ -227,19 +237,15 @@ def response_record(*, session: Session, item, answer, response_ms, played, now:
         lapsed = _lapsed(session, now)
         if lapsed:
             _lock_study(session.study)
-        # The assignment row is locked: two copies of one request are serialised, and the
-        # second finds the first's answer.
-        found = (
-            session.assignments.select_for_update(of=("self",))
-            .select_related("item", "item__first", "item__second", "session__study")
-            .filter(item_id=item_id)
-            .first()
-        )
+        # This item's assignment and every pending one, locked: two copies of one request are
+        # serialised, and the second finds the first's answer.
+        candidates = rows.assignments(session, item_id=item_id, for_update=True)
+        found = next((row for row in candidates if row.item_id == item_id), None)
         if found is None or found.withdrawn:
             raise BadRequest(f"item {item_id} is not assigned to this session", code="item_not_assigned")
         if found.answered is not None:
             raise Conflict(f"item {item_id} has been answered already", code="already_answered")
-        current = session.assignments.filter(answered__isnull=True, withdrawn=False).order_by("position").first()
+        current = next((row for row in candidates if row.answered is None and not row.withdrawn), None)
         if found.served is None or current is None or current.pk != found.pk:
             raise Conflict(f"item {item_id} is not the item being shown", code="out_of_order")
         canonical = kind.canonical(kind.validate(answer), swapped=found.swapped)
@@ -268,12 +274,13 @@ def response_record(*, session: Session, item, answer, response_ms, played, now:
                     complete_swapped=F("complete_swapped") + int(found.swapped),
                 )
         _touch(session, now)
+        progress = rows.progress(session)
     if place_lost:
         raise Conflict(
             f"item {item_id} went to another participant while this session was away; go on with the next",
             code="reservation_expired",
         )
-    return response
+    return RecordedResponse(response, progress)
 
 
 def _check_watched(kind, found: Assignment, played: dict[str, float], now: dt.datetime) -> None:
@@ -325,7 +332,9 @@ def session_complete(*, session: Session, now: dt.datetime | None = None) -> Com
     """
     now = _now(now)
     with transaction.atomic():
-        session = Session.objects.select_for_update().select_related("study").get(pk=session.pk)
+        # The session's row only: locking the joined study too would queue every completion
+        # behind the session starts, which hold the study's row while they allocate.
+        session = Session.objects.select_for_update(of=("self",)).select_related("study").get(pk=session.pk)
         if session.is_active:
             remaining = session.assignments.filter(answered__isnull=True, withdrawn=False).count()
             if remaining:

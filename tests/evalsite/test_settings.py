@@ -89,7 +89,7 @@ def test_bad_boolean_names_the_variable(tmp_path):
         ),
         (
             "postgres:///evalsite?host=/run/postgresql",
-            {"NAME": "evalsite", "HOST": "", "OPTIONS": {"host": "/run/postgresql"}},
+            {"NAME": "evalsite", "HOST": "", "OPTIONS": {"host": "/run/postgresql", "prepare_threshold": 5}},
         ),
         (
             "sqlite:////srv/vtts/db.sqlite3",
@@ -101,6 +101,18 @@ def test_database_url_parsing(url, expected):
     config = parse_database_url(url)
     for key, value in expected.items():
         assert config[key] == value, key
+
+
+@pytest.mark.parametrize(
+    ("query", "threshold"), [("", 5), ("?prepare_threshold=0", 0), ("?prepare_threshold=none", None)]
+)
+def test_postgres_prepared_statements_are_on_unless_the_url_turns_them_off(query, threshold):
+    assert parse_database_url(f"postgres://h/db{query}")["OPTIONS"]["prepare_threshold"] == threshold
+
+
+def test_a_prepare_threshold_that_is_not_a_number_is_refused():
+    with pytest.raises(ValueError, match="prepare_threshold='often'"):
+        parse_database_url("postgres://h/db?prepare_threshold=often")
 
 
 def test_sqlite_url_is_in_wal_mode():

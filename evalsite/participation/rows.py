@@ -1,0 +1,194 @@
+"""Hand-written reads for the participant API's hot paths: ``next`` and ``responses``, which every
+answer makes, and the item fills that every session start reads under the study's lock.
+
+On the benchmark machine the ORM spends 0.5-1.2 ms of CPU building each of these queries, five to
+ten times what the database spends answering them; at the crowd load of issue 9 that was most of
+the site's CPU (docs/reliability.md). The SQL here is built once per process and database from the
+models' own metadata: table and column names, and the back end's converters for what comes back.
+So it follows the schema as migrations change it, and it returns ordinary model instances with
+their related objects attached, as ``select_related`` would.
+
+Everything written still goes through the ORM, and every rule stays in ``services``.
+"""
+
+from __future__ import annotations
+
+import functools
+
+import psycopg
+from django.db import connection
+from django.db.models import Model
+
+from evalsite.participation.models import Assignment, Session
+from evalsite.studies.models import Item, Stimulus, Study
+
+
+class _Columns:
+    """One model's columns under a table alias, and how to turn them back into an instance."""
+
+    def __init__(self, model: type[Model], alias: str):
+        quote = connection.ops.quote_name
+        self.model, self.alias = model, alias
+        fields = model._meta.concrete_fields
+        self.attnames = [field.attname for field in fields]
+        self.sql = ", ".join(f"{quote(alias)}.{quote(field.column)}" for field in fields)
+        self.width = len(fields)
+        # The converters the ORM's compiler would apply (SQLite's datetimes and booleans, JSON).
+        self.converters = []
+        for i, field in enumerate(fields):
+            column = field.get_col(alias)
+            converters = connection.ops.get_db_converters(column) + field.get_db_converters(connection)
+            if converters:
+                self.converters.append((i, converters, column))
+
+    def build(self, row: tuple, start: int) -> Model | None:
+        """The instance from ``row[start:start + width]``; None for a LEFT JOIN that found nothing."""
+        values = list(row[start : start + self.width])
+        if values[0] is None:
+            return None
+        for i, converters, expression in self.converters:
+            for converter in converters:
+                values[i] = converter(values[i], expression, connection)
+        return self.model.from_db(connection.alias, self.attnames, values)
+
+
+def _table(model: type[Model]) -> str:
+    return connection.ops.quote_name(model._meta.db_table)
+
+
+def _fetch(sql: str, params: list) -> list[tuple]:
+    """Run one of this module's queries. On PostgreSQL it is a prepared statement of the
+    connection: planning these joins took 1-1.7 ms of the server's CPU each time, more than
+    running them (Django's own cursor binds on the client side, so it never prepares)."""
+    if connection.vendor != "postgresql":
+        with connection.cursor() as cursor:
+            cursor.execute(sql, params)
+            return cursor.fetchall()
+    connection.ensure_connection()
+    connection.validate_no_broken_transaction()
+    # Django's wrapper turns psycopg's errors into django.db's (an unreachable database is then
+    # a 503 like any other query's) and marks the connection for replacement.
+    with connection.wrap_database_errors, psycopg.Cursor(connection.connection) as cursor:
+        cursor.execute(sql, params, prepare=True)
+        return cursor.fetchall()
+
+
+@functools.cache
+def _session_query(vendor: str) -> tuple[str, _Columns, _Columns]:
+    session, study = _Columns(Session, "s"), _Columns(Study, "st")
+    sql = (
+        f"SELECT {session.sql}, {study.sql} FROM {_table(Session)} s "
+        f"INNER JOIN {_table(Study)} st ON st.id = s.study_id WHERE s.token = %s"
+    )
+    return sql, session, study
+
+
+def session_by_token(token: str) -> Session | None:
+    """The session with this token, its study attached; None if there is none."""
+    sql, session_columns, study_columns = _session_query(connection.vendor)
+    found = _fetch(sql, [token])
+    if not found:
+        return None
+    row = found[0]
+    session = session_columns.build(row, 0)
+    session.study = study_columns.build(row, session_columns.width)
+    return session
+
+
+# A session's assignments still to answer. Booleans are compared with NOT, which both
+# PostgreSQL's booleans and SQLite's integers understand.
+_PENDING = "a.answered IS NULL AND NOT a.withdrawn"
+
+
+@functools.cache
+def _assignments_query(vendor: str, with_item: bool, limit: bool, for_update: bool) -> tuple[str, list[_Columns]]:
+    columns = [_Columns(Assignment, "a"), _Columns(Item, "i"), _Columns(Stimulus, "f"), _Columns(Stimulus, "g")]
+    where = f"({_PENDING}) OR a.item_id = %s" if with_item else _PENDING
+    sql = (
+        f"SELECT {', '.join(c.sql for c in columns)} FROM {_table(Assignment)} a "
+        f"INNER JOIN {_table(Item)} i ON i.id = a.item_id "
+        f"INNER JOIN {_table(Stimulus)} f ON f.id = i.first_id "
+        f"LEFT OUTER JOIN {_table(Stimulus)} g ON g.id = i.second_id "
+        f"WHERE a.session_id = %s AND ({where}) ORDER BY a.position"
+    )
+    if limit:
+        sql += " LIMIT %s"
+    if for_update:  # the assignment rows only: the items' rows are every session's to count on
+        sql += " FOR UPDATE OF a"
+    return sql, columns
+
+
+def assignments(
+    session: Session, *, item_id: int | None = None, limit: int | None = None, for_update: bool = False
+) -> list[Assignment]:
+    """The session's unanswered, not withdrawn assignments in their order, and the one of
+    ``item_id`` whatever its state; each with its item and the item's stimuli attached.
+
+    ``for_update`` locks the assignment rows until the transaction ends (on PostgreSQL; SQLite's
+    write transactions are serialised already).
+    """
+    for_update = for_update and connection.features.has_select_for_update
+    sql, (assignment_columns, item_columns, first_columns, second_columns) = _assignments_query(
+        connection.vendor, item_id is not None, limit is not None, for_update
+    )
+    params = [session.pk, *([] if item_id is None else [item_id]), *([] if limit is None else [limit])]
+    found = []
+    for row in _fetch(sql, params):
+        assignment = assignment_columns.build(row, 0)
+        item = item_columns.build(row, assignment_columns.width)
+        start = assignment_columns.width + item_columns.width
+        item.first = first_columns.build(row, start)
+        item.second = second_columns.build(row, start + first_columns.width)
+        assignment.item = item
+        assignment.session = session
+        found.append(assignment)
+    return found
+
+
+@functools.cache
+def _progress_query(vendor: str) -> str:
+    # NOT EXISTS rather than a join: a session has a dozen assignments, and the planner would
+    # otherwise hash-join them against every item of the study.
+    return (
+        "SELECT COUNT(a.answered), COUNT(*) "
+        f"FROM {_table(Assignment)} a WHERE a.session_id = %s AND NOT a.withdrawn AND NOT EXISTS "
+        f"(SELECT 1 FROM {_table(Item)} i WHERE i.id = a.item_id AND i.role = %s)"
+    )
+
+
+def progress(session: Session) -> dict:
+    """``{"done", "total"}``: the session's rated items answered and in all (practice not counted)."""
+    ((done, total),) = _fetch(_progress_query(connection.vendor), [session.pk, Item.Role.PRACTICE.value])
+    return {"done": done, "total": total}
+
+
+@functools.cache
+def _fill_queries(vendor: str, excluding: bool) -> tuple[str, str]:
+    reserved = (
+        "SELECT a.item_id, COUNT(*), SUM(CASE WHEN a.swapped THEN 1 ELSE 0 END) "
+        f"FROM {_table(Assignment)} a INNER JOIN {_table(Session)} s ON s.id = a.session_id "
+        f"INNER JOIN {_table(Item)} i ON i.id = a.item_id "
+        "WHERE s.study_id = %s AND s.status = %s AND s.last_seen > %s AND i.role = %s "
+        f"AND {_PENDING}{' AND a.session_id <> %s' if excluding else ''} GROUP BY a.item_id"
+    )
+    items = (
+        f"SELECT id, target_ratings, complete_ratings, complete_swapped FROM {_table(Item)} "
+        "WHERE study_id = %s AND role = %s ORDER BY id"
+    )
+    return reserved, items
+
+
+def item_fill_rows(study: Study, live_since, exclude_session: Session | None = None) -> tuple[list, list]:
+    """What :func:`evalsite.participation.assignment.item_fills` counts, as rows.
+
+    Returns the live reservations per test item, ``(item_id, reserved, reserved_swapped)`` for
+    the unanswered, not withdrawn assignments of active sessions seen after ``live_since``
+    (``exclude_session``'s left out); then every test item as ``(id, target, complete,
+    complete_swapped)`` in id order. Read in that order: see ``item_fills``.
+    """
+    reserved_sql, items_sql = _fill_queries(connection.vendor, exclude_session is not None)
+    test = Item.Role.TEST.value
+    since = connection.ops.adapt_datetimefield_value(live_since)
+    excluded = [] if exclude_session is None else [exclude_session.pk]
+    reserved = _fetch(reserved_sql, [study.pk, Session.Status.ACTIVE.value, since, test, *excluded])
+    return reserved, _fetch(items_sql, [study.pk, test])

@@ -1,0 +1,163 @@
+"""The hand-written hot-path reads against the ORM's own answers, on SQLite and on PostgreSQL."""
+
+from __future__ import annotations
+
+import datetime as dt
+from collections import Counter
+
+import pytest
+from django.db import DatabaseError, connection
+from django.db.models import Count, Q
+
+from evalsite.participation import rows, services
+from evalsite.participation.assignment import live_since
+from evalsite.participation.models import Assignment, Session
+from evalsite.studies.models import Item
+from tests.evalsite.factories import add_stimuli, add_trap, create_study
+
+pytestmark = pytest.mark.django_db
+T0 = dt.datetime(2026, 12, 1, 9, 0, 0, 250_000, tzinfo=dt.UTC)
+
+
+@pytest.fixture
+def study(clip_library, media_root):
+    """A preference study (two stimuli per item, swapped orders) with practice and a trap card."""
+    add_stimuli(clip_library, systems=["base", "full"], sentences=["s1", "s2", "s3"], emotions=["happy", "sad"])
+    add_trap(clip_library, system="cards", answer="angry")
+    return create_study(
+        kind="preference",
+        systems=["base", "full"],
+        sentences=["s1", "s2", "s3"],
+        emotions=["happy", "sad"],
+        ratings_per_item=3,
+        items_per_participant=4,
+        practice={"first": {"system": "base", "sentence": "s1", "emotion": "happy"},
+                  "second": {"system": "full", "sentence": "s1", "emotion": "happy"}},
+        traps=[{"first": {"system": "cards", "role": "trap"},
+                "second": {"system": "base", "sentence": "s2", "emotion": "sad"}}],
+    )  # fmt: skip
+
+
+def _fields(instance) -> dict:
+    return {field.attname: getattr(instance, field.attname) for field in type(instance)._meta.concrete_fields}
+
+
+def _started(study, n: int) -> list[Session]:
+    return [
+        services.session_start(study=study, participant_id=f"p{i}", consent=True, now=T0, seed=i).session
+        for i in range(n)
+    ]
+
+
+def test_session_by_token_builds_the_instances_the_orm_does(study):
+    (session,) = _started(study, 1)
+    found = rows.session_by_token(session.token)
+    reference = Session.objects.select_related("study").get(pk=session.pk)
+    assert _fields(found) == _fields(reference)
+    assert _fields(found.study) == _fields(reference.study)
+    assert isinstance(found.platform, dict) and found.started == T0  # JSON and aware datetimes converted
+    assert rows.session_by_token("no-such-token") is None
+
+
+def test_assignments_match_select_related_in_order_with_items_and_stimuli(study):
+    (session,) = _started(study, 1)
+    reference = list(
+        Assignment.objects.select_related("item", "item__first", "item__second")
+        .filter(session=session, answered__isnull=True, withdrawn=False)
+        .order_by("position")
+    )
+    found = rows.assignments(session)
+    assert [a.pk for a in found] == [a.pk for a in reference] and len(found) == 6  # practice, 4, trap
+    for mine, theirs in zip(found, reference, strict=True):
+        assert _fields(mine) == _fields(theirs)
+        assert _fields(mine.item) == _fields(theirs.item)
+        assert _fields(mine.item.first) == _fields(theirs.item.first)
+        assert (mine.item.second and _fields(mine.item.second)) == (theirs.item.second and _fields(theirs.item.second))
+        assert mine.session is session
+    trap = next(a for a in found if a.item.role == Item.Role.TRAP)
+    assert trap.item.expected == ["first"]  # JSON decoded
+    assert [a.pk for a in rows.assignments(session, limit=2)] == [a.pk for a in reference[:2]]
+
+
+def test_single_stimulus_items_come_back_without_a_second(study):
+    emotion = create_study(
+        kind="emotion", systems=["full"], sentences=["s1"], emotions=["happy", "sad"],
+        traps=[{"first": {"system": "cards", "role": "trap"}}],
+    )  # fmt: skip
+    session = services.session_start(study=emotion, participant_id="e", consent=True, now=T0, seed=1).session
+    found = rows.assignments(session)
+    assert len(found) == 3 and all(a.item.second is None for a in found)  # the LEFT JOIN's misses
+    assert {tuple(a.item.expected) for a in found} == {(), ("angry",)}
+
+
+def test_assignments_add_the_named_item_whatever_its_state(study):
+    (session,) = _started(study, 1)
+    first, second, *_ = rows.assignments(session)
+    Assignment.objects.filter(pk=first.pk).update(answered=T0)
+    Assignment.objects.filter(pk=second.pk).update(withdrawn=True)
+    pending = [a.pk for a in rows.assignments(session)]
+    assert first.pk not in pending and second.pk not in pending
+    with_answered = rows.assignments(session, item_id=first.item_id, for_update=True)
+    assert [a.pk for a in with_answered] == [first.pk, *pending]
+    assert with_answered[0].answered == T0
+    assert [a.pk for a in rows.assignments(session, item_id=second.item_id)] == [second.pk, *pending]
+
+
+def test_progress_matches_the_orm_aggregate(study):
+    sessions = _started(study, 2)
+    pending = rows.assignments(sessions[0])
+    Assignment.objects.filter(pk__in=[pending[0].pk, pending[1].pk]).update(answered=T0)  # practice + one
+    Assignment.objects.filter(pk=pending[2].pk).update(withdrawn=True)
+    for session in sessions:
+        expected = (
+            Assignment.objects.filter(session=session, withdrawn=False)
+            .exclude(item__role=Item.Role.PRACTICE)
+            .aggregate(done=Count("pk", filter=Q(answered__isnull=False)), total=Count("pk"))
+        )
+        assert rows.progress(session) == expected
+    assert rows.progress(sessions[0]) == {"done": 1, "total": 4}
+
+
+def test_item_fill_rows_count_what_the_orm_counts(study):
+    sessions = _started(study, 3)
+    Session.objects.filter(pk=sessions[2].pk).update(last_seen=T0 - dt.timedelta(hours=2))  # lapsed
+    answered = rows.assignments(sessions[0])[1]
+    Assignment.objects.filter(pk=answered.pk).update(answered=T0)
+    since = live_since(study, T0)
+    live, items = rows.item_fill_rows(study, since)
+    reference = Counter()
+    swapped = Counter()
+    for a in Assignment.objects.filter(
+        session__study=study, session__status="active", session__last_seen__gt=since,
+        answered__isnull=True, withdrawn=False, item__role=Item.Role.TEST,
+    ):  # fmt: skip
+        reference[a.item_id] += 1
+        swapped[a.item_id] += a.swapped
+    assert {item: (n, s) for item, n, s in live} == {item: (n, swapped[item]) for item, n in reference.items()}
+    assert sum(n for _, n, _ in live) == 4 + 3  # two live sessions' test items, one answered
+    test_items = Item.objects.filter(study=study, role=Item.Role.TEST).order_by("id")
+    assert [tuple(row) for row in items] == list(
+        test_items.values_list("id", "target_ratings", "complete_ratings", "complete_swapped")
+    )
+    live_without, _ = rows.item_fill_rows(study, since, exclude_session=sessions[1])
+    assert sum(n for _, n, _ in live_without) == 3
+
+
+def test_a_failing_query_raises_djangos_database_error():
+    # The API turns django.db's errors into 503s; psycopg's own would escape as 500s.
+    with pytest.raises(DatabaseError):
+        rows._fetch("SELECT no_such_column FROM participation_session", [])
+
+
+@pytest.mark.skipif(connection.vendor != "postgresql", reason="prepared statements are PostgreSQL's")
+def test_hot_reads_are_prepared_statements_on_postgresql(study):
+    (session,) = _started(study, 1)
+    rows.session_by_token(session.token)
+    rows.assignments(session, limit=2)
+    rows.progress(session)
+    with connection.cursor() as cursor:
+        cursor.execute("SELECT statement FROM pg_prepared_statements")
+        prepared = [statement for (statement,) in cursor.fetchall()]
+    assert any("WHERE s.token = $1" in statement for statement in prepared)
+    assert any("ORDER BY a.position LIMIT $2" in statement for statement in prepared)
+    assert any(statement.startswith("SELECT COUNT(a.answered)") for statement in prepared)
