@@ -57,7 +57,10 @@ demo-crowd: $(VENV)/.lock-runtime
 serve: $(VENV)/.lock-runtime
 	$(BIN)/python manage.py migrate --noinput
 	$(BIN)/python manage.py collectstatic --noinput --verbosity 0
-	BIN=$(BIN) scripts/serve-with-worker --bind $(HOST):$(PORT) --workers $${WEB_CONCURRENCY:-3} --access-logfile -
+	# gthread workers of 2 threads, each taking at most 100 connections so that a crowd arriving at
+	# once is spread over all of them (docs/reliability.md, the load runs of issue 9).
+	BIN=$(BIN) scripts/serve-with-worker --bind $(HOST):$(PORT) --workers $${WEB_CONCURRENCY:-3} \
+	  --worker-class gthread --threads 2 --worker-connections $${WORKER_CONNECTIONS:-100} --access-logfile -
 
 test: $(VENV)/.lock-test
 	@bash scripts/ensure-chromium

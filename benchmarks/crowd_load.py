@@ -188,6 +188,26 @@ async def timed(stats: Stats, kind: str, call):
     return result
 
 
+async def answer_with_retries(connection: Connection, stats: Stats, token: str, answer: dict) -> tuple[int, dict]:
+    """POST the answer as the participant page does: a lost connection or a 503 is repeated,
+    with back-off, for up to about 16 s (a repeat of a stored answer gets 409 already_answered)."""
+    path = f"/api/v1/sessions/{token}/responses"
+    for attempt in range(7):
+        try:
+            status, body = await timed(stats, "responses", connection.request("POST", path, answer))
+        except ConnectionError:
+            if attempt == 6:
+                raise
+            stats.error("connection")
+            status, body = 0, {}
+        if status not in (0, 503):
+            return status, body
+        if status == 503:
+            stats.error("responses 503")
+        await asyncio.sleep(min(0.25 * 2**attempt, 8))
+    return status, body
+
+
 async def participant(number: int, port: int, slug: str, stats: Stats, deadline: float, think: float = 0.0):
     connection = Connection(port)
     pid = f"bot-{number}"
@@ -238,13 +258,11 @@ async def participant(number: int, port: int, slug: str, stats: Stats, deadline:
                     "response_ms": 1500,
                     "played": {s["slot"]: s["duration"] for s in item["stimuli"]},
                 }
-                status, body = await timed(
-                    stats, "responses", connection.request("POST", f"/api/v1/sessions/{token}/responses", answer)
-                )
+                status, body = await answer_with_retries(connection, stats, token, answer)
                 if status == 201 or (status == 409 and body.get("error") == "already_answered"):
                     # A 409 "already answered" follows a retry whose first attempt was stored.
                     stats.accepted.add((token, item["id"]))
-                elif status != 409:  # 409 reservation_expired: its place went elsewhere
+                elif status not in (409, 503):  # 409 reservation_expired: its place went elsewhere
                     stats.error(f"responses {status}")
             except ConnectionError:
                 stats.error("connection")
