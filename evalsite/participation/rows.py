@@ -1,14 +1,15 @@
-"""Hand-written reads for the participant API's hot paths: ``next`` and ``responses``, which every
+"""Hand-written SQL for the participant API's hot paths: ``next`` and ``responses``, which every
 answer makes, and the item fills that every session start reads under the study's lock.
 
-On the benchmark machine the ORM spends 0.5-1.2 ms of CPU building each of these queries, five to
-ten times what the database spends answering them; at the crowd load of issue 9 that was most of
-the site's CPU (docs/reliability.md). The SQL here is built once per process and database from the
-models' own metadata: table and column names, and the back end's converters for what comes back.
-So it follows the schema as migrations change it, and it returns ordinary model instances with
-their related objects attached, as ``select_related`` would.
+On the benchmark machine the ORM spends 0.4-1.2 ms of CPU building each of these statements, two
+to ten times what the database spends on them; at the crowd load of issue 9 that was most of the
+site's CPU (docs/reliability.md). The SQL here is built once per process and database from the
+models' own metadata: table and column names, the fields' own conversions of what goes in, and
+the back end's converters for what comes back. So it follows the schema as migrations change it;
+reads return ordinary model instances with their related objects attached, as ``select_related``
+would, and writes take them. Writes send no model signals (none of these models has receivers).
 
-Everything written still goes through the ORM, and every rule stays in ``services``.
+Every rule stays in ``services``; this module only moves rows.
 """
 
 from __future__ import annotations
@@ -57,20 +58,22 @@ def _table(model: type[Model]) -> str:
 
 
 def _fetch(sql: str, params: list) -> list[tuple]:
-    """Run one of this module's queries. On PostgreSQL it is a prepared statement of the
-    connection: planning these joins took 1-1.7 ms of the server's CPU each time, more than
-    running them (Django's own cursor binds on the client side, so it never prepares)."""
+    """Run one of this module's statements; the rows it returns ([] for one that returns none).
+
+    On PostgreSQL it is a prepared statement of the connection: planning these joins took
+    1-1.7 ms of the server's CPU each time, more than running them (Django's own cursor binds on
+    the client side, so it never prepares)."""
     if connection.vendor != "postgresql":
         with connection.cursor() as cursor:
             cursor.execute(sql, params)
-            return cursor.fetchall()
+            return cursor.fetchall() if cursor.description else []
     connection.ensure_connection()
     connection.validate_no_broken_transaction()
     # Django's wrapper turns psycopg's errors into django.db's (an unreachable database is then
     # a 503 like any other query's) and marks the connection for replacement.
     with connection.wrap_database_errors, psycopg.Cursor(connection.connection) as cursor:
         cursor.execute(sql, params, prepare=True)
-        return cursor.fetchall()
+        return cursor.fetchall() if cursor.description else []
 
 
 @functools.cache
@@ -192,3 +195,49 @@ def item_fill_rows(study: Study, live_since, exclude_session: Session | None = N
     excluded = [] if exclude_session is None else [exclude_session.pk]
     reserved = _fetch(reserved_sql, [study.pk, Session.Status.ACTIVE.value, since, test, *excluded])
     return reserved, _fetch(items_sql, [study.pk, test])
+
+
+@functools.cache
+def _update_statement(vendor: str, model: type[Model], names: tuple[str, ...]) -> tuple[str, list]:
+    quote = connection.ops.quote_name
+    fields = [model._meta.get_field(name) for name in names]
+    assignments = ", ".join(f"{quote(field.column)} = %s" for field in fields)
+    return f"UPDATE {_table(model)} SET {assignments} WHERE {quote(model._meta.pk.column)} = %s", fields
+
+
+def save_fields(instance: Model, *names: str) -> None:
+    """Write these fields of a stored ``instance``: ``instance.save(update_fields=names)``."""
+    sql, fields = _update_statement(connection.vendor, type(instance), names)
+    values = [field.get_db_prep_save(getattr(instance, field.attname), connection) for field in fields]
+    _fetch(sql, [*values, instance.pk])
+
+
+@functools.cache
+def _insert_statement(vendor: str, model: type[Model]) -> tuple[str, list]:
+    quote = connection.ops.quote_name
+    fields = [field for field in model._meta.concrete_fields if not field.primary_key]
+    columns = ", ".join(quote(field.column) for field in fields)
+    marks = ", ".join(["%s"] * len(fields))
+    pk = quote(model._meta.pk.column)
+    return f"INSERT INTO {_table(model)} ({columns}) VALUES ({marks}) RETURNING {pk}", fields
+
+
+def insert(instance: Model) -> None:
+    """Store a new ``instance`` and give it its primary key: ``instance.save()`` for a new row."""
+    sql, fields = _insert_statement(connection.vendor, type(instance))
+    values = [field.get_db_prep_save(field.pre_save(instance, add=True), connection) for field in fields]
+    ((instance.pk,),) = _fetch(sql, values)
+    instance._state.adding, instance._state.db = False, connection.alias
+
+
+@functools.cache
+def _count_statement(vendor: str) -> str:
+    return (
+        f"UPDATE {_table(Item)} SET complete_ratings = complete_ratings + 1, "
+        "complete_swapped = complete_swapped + %s WHERE id = %s"
+    )
+
+
+def count_rating(item_id: int, swapped: bool) -> None:
+    """One more complete rating of the item (and of its swapped order, if ``swapped``)."""
+    _fetch(_count_statement(connection.vendor), [int(swapped), item_id])

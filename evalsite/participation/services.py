@@ -156,7 +156,7 @@ def _reclaim(session: Session, study: Study, now: dt.datetime) -> None:
 
 def _touch(session: Session, now: dt.datetime) -> None:
     session.last_seen = now
-    session.save(update_fields=["last_seen"])
+    rows.save_fields(session, "last_seen")
 
 
 def current_assignment(session: Session, now: dt.datetime | None = None) -> Assignment | None:
@@ -184,7 +184,7 @@ def current_and_upcoming(
         pending = found[0] if found else None
         if pending is not None and pending.served is None:
             pending.served = now
-            pending.save(update_fields=["served"])
+            rows.save_fields(pending, "served")
         _touch(session, now)
         return pending, found[1:]
 
@@ -257,7 +257,7 @@ def response_record(
             found.refresh_from_db(fields=["withdrawn"])
         place_lost = found.withdrawn
         if not place_lost:
-            response = Response.objects.create(
+            response = Response(
                 assignment=found,
                 answer=answer,
                 canonical=canonical,
@@ -266,13 +266,11 @@ def response_record(
                 played=played,
                 created=now,
             )
+            rows.insert(response)
             found.answered = now
-            found.save(update_fields=["answered"])
+            rows.save_fields(found, "answered")
             if found.item.role == Item.Role.TEST:
-                Item.objects.filter(pk=found.item_id).update(
-                    complete_ratings=F("complete_ratings") + 1,
-                    complete_swapped=F("complete_swapped") + int(found.swapped),
-                )
+                rows.count_rating(found.item_id, found.swapped)
         _touch(session, now)
         progress = rows.progress(session)
     if place_lost:

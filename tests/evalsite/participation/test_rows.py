@@ -6,12 +6,12 @@ import datetime as dt
 from collections import Counter
 
 import pytest
-from django.db import DatabaseError, connection
+from django.db import DatabaseError, IntegrityError, connection, transaction
 from django.db.models import Count, Q
 
 from evalsite.participation import rows, services
 from evalsite.participation.assignment import live_since
-from evalsite.participation.models import Assignment, Session
+from evalsite.participation.models import Assignment, Response, Session
 from evalsite.studies.models import Item
 from tests.evalsite.factories import add_stimuli, add_trap, create_study
 
@@ -161,3 +161,37 @@ def test_hot_reads_are_prepared_statements_on_postgresql(study):
     assert any("WHERE s.token = $1" in statement for statement in prepared)
     assert any("ORDER BY a.position LIMIT $2" in statement for statement in prepared)
     assert any(statement.startswith("SELECT COUNT(a.answered)") for statement in prepared)
+
+
+def test_save_fields_writes_only_the_named_fields(study):
+    (session,) = _started(study, 1)
+    later = T0 + dt.timedelta(minutes=3, microseconds=17)
+    session.last_seen, session.user_agent = later, "not written"
+    rows.save_fields(session, "last_seen")
+    stored = Session.objects.get(pk=session.pk)
+    assert stored.last_seen == later and stored.user_agent != "not written"
+    assert not Session.objects.filter(last_seen__gt=later).exists()  # stored in the ORM's own format
+
+
+def test_insert_stores_what_the_orm_reads_back_and_sets_the_key(study):
+    (session,) = _started(study, 1)
+    assignment = rows.assignments(session)[1]
+    response = Response(
+        assignment=assignment, answer="left", canonical="first", correct=None, response_ms=1234,
+        played={"left": 2.0, "right": 1.5}, created=T0,
+    )  # fmt: skip
+    rows.insert(response)
+    assert response.pk is not None and not response._state.adding
+    stored = Response.objects.get(pk=response.pk)
+    assert _fields(stored) == _fields(response)
+    assert stored.played == {"left": 2.0, "right": 1.5}  # JSON through the field's own encoding
+    with pytest.raises(IntegrityError), transaction.atomic():  # one response per assignment, as with the ORM
+        rows.insert(Response(assignment=assignment, answer="x", canonical="x", response_ms=1, played={}, created=T0))
+
+
+def test_count_rating_adds_one_and_one_swapped_when_swapped(study):
+    item = Item.objects.filter(study=study, role=Item.Role.TEST).first()
+    rows.count_rating(item.pk, swapped=True)
+    rows.count_rating(item.pk, swapped=False)
+    item.refresh_from_db()
+    assert (item.complete_ratings, item.complete_swapped) == (2, 1)
