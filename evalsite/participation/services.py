@@ -154,7 +154,19 @@ def _reclaim(session: Session, study: Study, now: dt.datetime) -> None:
             _replace(session, study, now)
 
 
+# How stale a live session's ``last_seen`` may be, as a fraction of the reservation time-out and
+# at most 10 s: writing it on every request was two of an answer's thirteen statements. A lag of
+# 5% shortens nobody's reservation by more than that, and the allocator and the returning
+# session read the same stored time, so they agree on whether it lapsed.
+TOUCH_LAG = 0.05
+MAX_TOUCH_LAG = dt.timedelta(seconds=10)
+
+
 def _touch(session: Session, now: dt.datetime) -> None:
+    """Renew the session's ``last_seen`` unless it is already recent enough (see TOUCH_LAG)."""
+    lag = min(MAX_TOUCH_LAG, dt.timedelta(seconds=TOUCH_LAG * session.study.reservation_timeout))
+    if now - session.last_seen < lag:
+        return
     session.last_seen = now
     rows.save_fields(session, "last_seen")
 
@@ -175,18 +187,24 @@ def current_and_upcoming(
     """
     now = _now(now)
     _require_active(session)
-    with transaction.atomic():
-        # Only a session back after its time-out competes with the allocator for places; the
-        # ordinary path takes no study-wide lock.
-        study = _lock_study(session.study) if _lapsed(session, now) else session.study
-        _reclaim(session, study, now)
-        found = rows.assignments(session, limit=1 + upcoming)
-        pending = found[0] if found else None
-        if pending is not None and pending.served is None:
-            pending.served = now
-            rows.save_fields(pending, "served")
-        _touch(session, now)
-        return pending, found[1:]
+    if _lapsed(session, now):
+        # Only a session back after its time-out competes with the allocator for places.
+        with transaction.atomic():
+            _reclaim(session, _lock_study(session.study), now)
+            return _serve(session, now, upcoming)
+    # The ordinary path takes no lock and needs no transaction: it reads, then writes at most
+    # two independent single-row values (the item's first showing and the session's last).
+    return _serve(session, now, upcoming)
+
+
+def _serve(session: Session, now: dt.datetime, upcoming: int) -> tuple[Assignment | None, list[Assignment]]:
+    found = rows.assignments(session, limit=1 + upcoming)
+    pending = found[0] if found else None
+    if pending is not None and pending.served is None:
+        pending.served = now
+        rows.save_fields(pending, "served")
+    _touch(session, now)
+    return pending, found[1:]
 
 
 def _replace(session: Session, study: Study, now: dt.datetime) -> None:

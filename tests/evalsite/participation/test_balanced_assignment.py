@@ -231,3 +231,23 @@ def test_item_fills_count_live_reservations_per_item(clip_library, media_root):
     first = Session.objects.get(study=study, participant_id="p0")
     without = alloc.item_fills(study, T0, exclude_session=first)
     assert fills.reserved.sum() - without.reserved.sum() == 2
+
+
+def test_last_seen_lags_by_at_most_the_touch_lag(clip_library, media_root):
+    add_stimuli(clip_library, systems=["full"], sentences=list("ab"), emotions=["sad"])
+    study = create_study(
+        kind="realism", systems=["full"], sentences=list("ab"), emotions=["sad"], reservation_timeout=600
+    )
+    session = services.session_start(study=study, participant_id="p", consent=True, now=T0, seed=1).session
+    lag = min(services.MAX_TOUCH_LAG, dt.timedelta(seconds=services.TOUCH_LAG * 600))
+    assert lag == dt.timedelta(seconds=10)
+    services.current_assignment(session, now=T0 + lag / 2)
+    assert Session.objects.get(pk=session.pk).last_seen == T0  # recent enough: not rewritten
+    services.current_assignment(session, now=T0 + lag)
+    assert Session.objects.get(pk=session.pk).last_seen == T0 + lag
+    # A short time-out shortens the lag with it: 5% of 60 s.
+    study.reservation_timeout = 60
+    study.save()
+    session = Session.objects.select_related("study").get(pk=session.pk)
+    services.current_assignment(session, now=T0 + lag + dt.timedelta(seconds=3))
+    assert Session.objects.get(pk=session.pk).last_seen == T0 + lag + dt.timedelta(seconds=3)
