@@ -17,7 +17,7 @@ from __future__ import annotations
 import functools
 
 import psycopg
-from django.db import connection
+from django.db import DEFAULT_DB_ALIAS, connection, connections
 from django.db.models import Model
 
 from evalsite.participation.models import Assignment, Session
@@ -42,38 +42,44 @@ class _Columns:
             if converters:
                 self.converters.append((i, converters, column))
 
-    def build(self, row: tuple, start: int) -> Model | None:
+    def build(self, db, row: tuple, start: int) -> Model | None:
         """The instance from ``row[start:start + width]``; None for a LEFT JOIN that found nothing."""
         values = list(row[start : start + self.width])
         if values[0] is None:
             return None
         for i, converters, expression in self.converters:
             for converter in converters:
-                values[i] = converter(values[i], expression, connection)
-        return self.model.from_db(connection.alias, self.attnames, values)
+                values[i] = converter(values[i], expression, db)
+        return self.model.from_db(db.alias, self.attnames, values)
 
 
 def _table(model: type[Model]) -> str:
     return connection.ops.quote_name(model._meta.db_table)
 
 
-def _fetch(sql: str, params: list) -> list[tuple]:
-    """Run one of this module's statements; the rows it returns ([] for one that returns none).
+def _db():
+    """The default connection itself: each use of Django's ``connection`` proxy is a look-up in
+    a context-local store, and building rows used it thousands of times a second."""
+    return connections[DEFAULT_DB_ALIAS]
+
+
+def _fetch(db, sql: str, params: list, rows: bool = True) -> list[tuple]:
+    """Run one of this module's statements on ``db``; its rows if ``rows``, else [].
 
     On PostgreSQL it is a prepared statement of the connection: planning these joins took
     1-1.7 ms of the server's CPU each time, more than running them (Django's own cursor binds on
     the client side, so it never prepares)."""
-    if connection.vendor != "postgresql":
-        with connection.cursor() as cursor:
+    if db.vendor != "postgresql":
+        with db.cursor() as cursor:
             cursor.execute(sql, params)
-            return cursor.fetchall() if cursor.description else []
-    connection.ensure_connection()
-    connection.validate_no_broken_transaction()
+            return cursor.fetchall() if rows else []
+    db.ensure_connection()
+    db.validate_no_broken_transaction()
     # Django's wrapper turns psycopg's errors into django.db's (an unreachable database is then
     # a 503 like any other query's) and marks the connection for replacement.
-    with connection.wrap_database_errors, psycopg.Cursor(connection.connection) as cursor:
+    with db.wrap_database_errors, psycopg.Cursor(db.connection) as cursor:
         cursor.execute(sql, params, prepare=True)
-        return cursor.fetchall() if cursor.description else []
+        return cursor.fetchall() if rows else []
 
 
 @functools.cache
@@ -88,13 +94,14 @@ def _session_query(vendor: str) -> tuple[str, _Columns, _Columns]:
 
 def session_by_token(token: str) -> Session | None:
     """The session with this token, its study attached; None if there is none."""
-    sql, session_columns, study_columns = _session_query(connection.vendor)
-    found = _fetch(sql, [token])
+    db = _db()
+    sql, session_columns, study_columns = _session_query(db.vendor)
+    found = _fetch(db, sql, [token])
     if not found:
         return None
     row = found[0]
-    session = session_columns.build(row, 0)
-    session.study = study_columns.build(row, session_columns.width)
+    session = session_columns.build(db, row, 0)
+    session.study = study_columns.build(db, row, session_columns.width)
     return session
 
 
@@ -107,12 +114,13 @@ _PENDING = "a.answered IS NULL AND NOT a.withdrawn"
 def _assignments_query(vendor: str, with_item: bool, limit: bool, for_update: bool) -> tuple[str, list[_Columns]]:
     columns = [_Columns(Assignment, "a"), _Columns(Item, "i"), _Columns(Stimulus, "f"), _Columns(Stimulus, "g")]
     where = f"({_PENDING}) OR a.item_id = %s" if with_item else _PENDING
+    order = "CASE WHEN a.item_id = %s THEN 0 ELSE 1 END, a.position" if with_item else "a.position"
     sql = (
         f"SELECT {', '.join(c.sql for c in columns)} FROM {_table(Assignment)} a "
         f"INNER JOIN {_table(Item)} i ON i.id = a.item_id "
         f"INNER JOIN {_table(Stimulus)} f ON f.id = i.first_id "
         f"LEFT OUTER JOIN {_table(Stimulus)} g ON g.id = i.second_id "
-        f"WHERE a.session_id = %s AND ({where}) ORDER BY a.position"
+        f"WHERE a.session_id = %s AND ({where}) ORDER BY {order}"
     )
     if limit:
         sql += " LIMIT %s"
@@ -124,24 +132,29 @@ def _assignments_query(vendor: str, with_item: bool, limit: bool, for_update: bo
 def assignments(
     session: Session, *, item_id: int | None = None, limit: int | None = None, for_update: bool = False
 ) -> list[Assignment]:
-    """The session's unanswered, not withdrawn assignments in their order, and the one of
-    ``item_id`` whatever its state; each with its item and the item's stimuli attached.
+    """The session's unanswered, not withdrawn assignments in their order, each with its item
+    and the item's stimuli attached; the first ``limit`` of them if given.
+
+    With ``item_id``, that item's assignment comes first, whatever its state, then the pending
+    ones: ``limit=2`` is enough to tell whether it is the item being shown.
 
     ``for_update`` locks the assignment rows until the transaction ends (on PostgreSQL; SQLite's
     write transactions are serialised already).
     """
-    for_update = for_update and connection.features.has_select_for_update
+    db = _db()
+    for_update = for_update and db.features.has_select_for_update
     sql, (assignment_columns, item_columns, first_columns, second_columns) = _assignments_query(
-        connection.vendor, item_id is not None, limit is not None, for_update
+        db.vendor, item_id is not None, limit is not None, for_update
     )
-    params = [session.pk, *([] if item_id is None else [item_id]), *([] if limit is None else [limit])]
+    named = [] if item_id is None else [item_id]
+    params = [session.pk, *named, *named, *([] if limit is None else [limit])]
     found = []
-    for row in _fetch(sql, params):
-        assignment = assignment_columns.build(row, 0)
-        item = item_columns.build(row, assignment_columns.width)
+    for row in _fetch(db, sql, params):
+        assignment = assignment_columns.build(db, row, 0)
+        item = item_columns.build(db, row, assignment_columns.width)
         start = assignment_columns.width + item_columns.width
-        item.first = first_columns.build(row, start)
-        item.second = second_columns.build(row, start + first_columns.width)
+        item.first = first_columns.build(db, row, start)
+        item.second = second_columns.build(db, row, start + first_columns.width)
         assignment.item = item
         assignment.session = session
         found.append(assignment)
@@ -161,7 +174,8 @@ def _progress_query(vendor: str) -> str:
 
 def progress(session: Session) -> dict:
     """``{"done", "total"}``: the session's rated items answered and in all (practice not counted)."""
-    ((done, total),) = _fetch(_progress_query(connection.vendor), [session.pk, Item.Role.PRACTICE.value])
+    db = _db()
+    ((done, total),) = _fetch(db, _progress_query(db.vendor), [session.pk, Item.Role.PRACTICE.value])
     return {"done": done, "total": total}
 
 
@@ -189,12 +203,13 @@ def item_fill_rows(study: Study, live_since, exclude_session: Session | None = N
     (``exclude_session``'s left out); then every test item as ``(id, target, complete,
     complete_swapped)`` in id order. Read in that order: see ``item_fills``.
     """
-    reserved_sql, items_sql = _fill_queries(connection.vendor, exclude_session is not None)
+    db = _db()
+    reserved_sql, items_sql = _fill_queries(db.vendor, exclude_session is not None)
     test = Item.Role.TEST.value
-    since = connection.ops.adapt_datetimefield_value(live_since)
+    since = db.ops.adapt_datetimefield_value(live_since)
     excluded = [] if exclude_session is None else [exclude_session.pk]
-    reserved = _fetch(reserved_sql, [study.pk, Session.Status.ACTIVE.value, since, test, *excluded])
-    return reserved, _fetch(items_sql, [study.pk, test])
+    reserved = _fetch(db, reserved_sql, [study.pk, Session.Status.ACTIVE.value, since, test, *excluded])
+    return reserved, _fetch(db, items_sql, [study.pk, test])
 
 
 @functools.cache
@@ -207,9 +222,10 @@ def _update_statement(vendor: str, model: type[Model], names: tuple[str, ...]) -
 
 def save_fields(instance: Model, *names: str) -> None:
     """Write these fields of a stored ``instance``: ``instance.save(update_fields=names)``."""
-    sql, fields = _update_statement(connection.vendor, type(instance), names)
-    values = [field.get_db_prep_save(getattr(instance, field.attname), connection) for field in fields]
-    _fetch(sql, [*values, instance.pk])
+    db = _db()
+    sql, fields = _update_statement(db.vendor, type(instance), names)
+    values = [field.get_db_prep_save(getattr(instance, field.attname), db) for field in fields]
+    _fetch(db, sql, [*values, instance.pk], rows=False)
 
 
 @functools.cache
@@ -224,10 +240,11 @@ def _insert_statement(vendor: str, model: type[Model]) -> tuple[str, list]:
 
 def insert(instance: Model) -> None:
     """Store a new ``instance`` and give it its primary key: ``instance.save()`` for a new row."""
-    sql, fields = _insert_statement(connection.vendor, type(instance))
-    values = [field.get_db_prep_save(field.pre_save(instance, add=True), connection) for field in fields]
-    ((instance.pk,),) = _fetch(sql, values)
-    instance._state.adding, instance._state.db = False, connection.alias
+    db = _db()
+    sql, fields = _insert_statement(db.vendor, type(instance))
+    values = [field.get_db_prep_save(field.pre_save(instance, add=True), db) for field in fields]
+    ((instance.pk,),) = _fetch(db, sql, values)
+    instance._state.adding, instance._state.db = False, db.alias
 
 
 @functools.cache
@@ -240,4 +257,5 @@ def _count_statement(vendor: str) -> str:
 
 def count_rating(item_id: int, swapped: bool) -> None:
     """One more complete rating of the item (and of its swapped order, if ``swapped``)."""
-    _fetch(_count_statement(connection.vendor), [int(swapped), item_id])
+    db = _db()
+    _fetch(db, _count_statement(db.vendor), [int(swapped), item_id], rows=False)

@@ -255,16 +255,17 @@ def response_record(
         lapsed = _lapsed(session, now)
         if lapsed:
             _lock_study(session.study)
-        # This item's assignment and every pending one, locked: two copies of one request are
-        # serialised, and the second finds the first's answer.
-        candidates = rows.assignments(session, item_id=item_id, for_update=True)
-        found = next((row for row in candidates if row.item_id == item_id), None)
+        # This item's assignment and the first other pending one, locked: two copies of one
+        # request are serialised, and the second finds the first's answer.
+        candidates = rows.assignments(session, item_id=item_id, limit=2, for_update=True)
+        found = candidates[0] if candidates and candidates[0].item_id == item_id else None
         if found is None or found.withdrawn:
             raise BadRequest(f"item {item_id} is not assigned to this session", code="item_not_assigned")
         if found.answered is not None:
             raise Conflict(f"item {item_id} has been answered already", code="already_answered")
-        current = next((row for row in candidates if row.answered is None and not row.withdrawn), None)
-        if found.served is None or current is None or current.pk != found.pk:
+        # The item being shown is the pending one placed first.
+        current = min((row for row in candidates if row.answered is None), key=lambda row: row.position)
+        if found.served is None or current.pk != found.pk:
             raise Conflict(f"item {item_id} is not the item being shown", code="out_of_order")
         canonical = kind.canonical(kind.validate(answer), swapped=found.swapped)
         _check_watched(kind, found, played, now)

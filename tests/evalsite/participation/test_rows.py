@@ -101,6 +101,10 @@ def test_assignments_add_the_named_item_whatever_its_state(study):
     assert [a.pk for a in with_answered] == [first.pk, *pending]
     assert with_answered[0].answered == T0
     assert [a.pk for a in rows.assignments(session, item_id=second.item_id)] == [second.pk, *pending]
+    # The named item first even when others come before it: then limit=2 still holds the one shown.
+    last = pending[-1]
+    named = rows.assignments(session, item_id=Assignment.objects.get(pk=last).item_id, limit=2)
+    assert [a.pk for a in named] == [last, pending[0]]
 
 
 def test_progress_matches_the_orm_aggregate(study):
@@ -146,7 +150,7 @@ def test_item_fill_rows_count_what_the_orm_counts(study):
 def test_a_failing_query_raises_djangos_database_error():
     # The API turns django.db's errors into 503s; psycopg's own would escape as 500s.
     with pytest.raises(DatabaseError):
-        rows._fetch("SELECT no_such_column FROM participation_session", [])
+        rows._fetch(connection, "SELECT no_such_column FROM participation_session", [])
 
 
 @pytest.mark.skipif(connection.vendor != "postgresql", reason="prepared statements are PostgreSQL's")
