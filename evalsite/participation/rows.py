@@ -248,6 +248,28 @@ def insert(instance: Model) -> None:
 
 
 @functools.cache
+def _insert_many_statement(vendor: str, model: type[Model], count: int) -> tuple[str, list]:
+    quote = connection.ops.quote_name
+    fields = [field for field in model._meta.concrete_fields if not field.primary_key]
+    columns = ", ".join(quote(field.column) for field in fields)
+    row = "(" + ", ".join(["%s"] * len(fields)) + ")"
+    return f"INSERT INTO {_table(model)} ({columns}) VALUES {', '.join([row] * count)}", fields
+
+
+def insert_many(instances: list[Model]) -> None:
+    """Store new instances of one model in one statement; their primary keys are not read back
+    (``bulk_create`` without them)."""
+    if not instances:
+        return
+    db = _db()
+    sql, fields = _insert_many_statement(db.vendor, type(instances[0]), len(instances))
+    values = [
+        field.get_db_prep_save(field.pre_save(instance, add=True), db) for instance in instances for field in fields
+    ]
+    _fetch(db, sql, values, rows=False)
+
+
+@functools.cache
 def _count_statement(vendor: str) -> str:
     return (
         f"UPDATE {_table(Item)} SET complete_ratings = complete_ratings + 1, "

@@ -74,7 +74,7 @@ def session_start(
     fixed = (alloc.practice_item(study), alloc.attention_items(study)) if consent else (None, [])
     with transaction.atomic():
         study = _lock_study(study)
-        existing = Session.objects.filter(study=study, participant_id=participant_id).first()
+        existing = Session.objects.filter(study=study, participant_id=participant_id).order_by().first()
         if existing is not None:
             if existing.is_active:
                 existing.last_seen = now
@@ -104,7 +104,7 @@ def session_start(
         chosen = alloc.choose_items(alloc.item_fills(study, now), study.items_per_participant, rng)
         if not chosen:
             raise Conflict(f"study {study.slug!r} has all the ratings it needs", code="study_full")
-        session.save()
+        rows.insert(session)
         _assign(session, chosen, *fixed, rng)
         return SessionStart(session, resumed=False)
 
@@ -123,9 +123,11 @@ def _assign(
         rated.insert(position, (check.id, bool(rng.random() < 0.5) if balanced else False))
     if practice is not None:
         rated.insert(0, (practice.id, False))
-    Assignment.objects.bulk_create(
-        Assignment(session=session, item_id=item_id, position=i, swapped=swapped)
-        for i, (item_id, swapped) in enumerate(rated)
+    rows.insert_many(
+        [
+            Assignment(session=session, item_id=item_id, position=i, swapped=swapped)
+            for i, (item_id, swapped) in enumerate(rated)
+        ]
     )
 
 

@@ -199,3 +199,18 @@ def test_count_rating_adds_one_and_one_swapped_when_swapped(study):
     rows.count_rating(item.pk, swapped=False)
     item.refresh_from_db()
     assert (item.complete_ratings, item.complete_swapped) == (2, 1)
+
+
+def test_insert_many_stores_every_row_in_one_statement(study):
+    (session,) = _started(study, 1)
+    items = list(Item.objects.filter(study=study, role=Item.Role.TEST).exclude(assignments__session=session)[:3])
+    new = [
+        Assignment(session=session, item_id=item.pk, position=100 + i, swapped=bool(i % 2), served=T0 if i else None)
+        for i, item in enumerate(items)
+    ]
+    rows.insert_many(new)
+    rows.insert_many([])  # nothing to store is not an error
+    stored = Assignment.objects.filter(session=session, position__gte=100).order_by("position")
+    assert [(a.item_id, a.position, a.swapped, a.served, a.answered, a.withdrawn) for a in stored] == [
+        (a.item_id, a.position, a.swapped, a.served, None, False) for a in new
+    ]
