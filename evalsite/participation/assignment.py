@@ -143,11 +143,3 @@ def has_room(assignment: Assignment, now: dt.datetime) -> bool:
     reserved = others_reserving.count()
     complete = Item.objects.filter(pk=assignment.item_id).values_list("complete_ratings", flat=True).get()
     return complete + reserved < assignment.item.target_ratings
-
-
-def attention_items(study: Study) -> list[Item]:
-    return list(study.items.filter(role__in=[Item.Role.GOLD, Item.Role.TRAP]).order_by("id"))
-
-
-def practice_item(study: Study) -> Item | None:
-    return study.items.filter(role=Item.Role.PRACTICE).order_by("id").first()

@@ -111,6 +111,54 @@ _PENDING = "a.answered IS NULL AND NOT a.withdrawn"
 
 
 @functools.cache
+def _study_query(vendor: str, for_update: bool) -> tuple[str, _Columns]:
+    study = _Columns(Study, "st")
+    sql = f"SELECT {study.sql} FROM {_table(Study)} st WHERE st.id = %s"
+    return sql + (" FOR UPDATE" if for_update else ""), study
+
+
+def lock_study(study: Study) -> Study:
+    """The study's row, read again and locked until the transaction ends (on PostgreSQL; SQLite's
+    write transactions are serialised already)."""
+    db = _db()
+    sql, columns = _study_query(db.vendor, db.features.has_select_for_update)
+    (row,) = _fetch(db, sql, [study.pk])
+    return columns.build(db, row, 0)
+
+
+@functools.cache
+def _fixed_items_query(vendor: str) -> tuple[str, _Columns]:
+    item = _Columns(Item, "i")
+    sql = f"SELECT {item.sql} FROM {_table(Item)} i WHERE i.study_id = %s AND i.role <> %s ORDER BY i.id"
+    return sql, item
+
+
+def fixed_items(study: Study) -> list[Item]:
+    """The study's items that every participant gets (practice, gold, trap), in id order."""
+    db = _db()
+    sql, columns = _fixed_items_query(db.vendor)
+    return [columns.build(db, row, 0) for row in _fetch(db, sql, [study.pk, Item.Role.TEST.value])]
+
+
+@functools.cache
+def _session_of_query(vendor: str) -> tuple[str, _Columns]:
+    session = _Columns(Session, "s")
+    return f"SELECT {session.sql} FROM {_table(Session)} s WHERE s.study_id = %s AND s.participant_id = %s", session
+
+
+def session_of(study: Study, participant_id: str) -> Session | None:
+    """The participant's session of this study, if they have one (there is at most one)."""
+    db = _db()
+    sql, columns = _session_of_query(db.vendor)
+    found = _fetch(db, sql, [study.pk, participant_id])
+    if not found:
+        return None
+    session = columns.build(db, found[0], 0)
+    session.study = study
+    return session
+
+
+@functools.cache
 def _assignments_query(vendor: str, with_item: bool, limit: bool, for_update: bool) -> tuple[str, list[_Columns]]:
     columns = [_Columns(Assignment, "a"), _Columns(Item, "i"), _Columns(Stimulus, "f"), _Columns(Stimulus, "g")]
     where = f"({_PENDING}) OR a.item_id = %s" if with_item else _PENDING

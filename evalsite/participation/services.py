@@ -39,7 +39,7 @@ def _now(now: dt.datetime | None) -> dt.datetime:
 def _lock_study(study: Study) -> Study:
     """Serialise allocation per study: a row lock on PostgreSQL; SQLite's IMMEDIATE
     transactions already serialise every writer."""
-    return Study.objects.select_for_update().get(pk=study.pk)
+    return rows.lock_study(study)
 
 
 def session_start(
@@ -71,10 +71,10 @@ def session_start(
     ):
         raise BadRequest("platform must be an object of strings", code="invalid_platform")
     # The study's fixed items are read before its lock is taken: every start waits for that lock.
-    fixed = (alloc.practice_item(study), alloc.attention_items(study)) if consent else (None, [])
+    fixed = _fixed_items(study) if consent else (None, [])
     with transaction.atomic():
         study = _lock_study(study)
-        existing = Session.objects.filter(study=study, participant_id=participant_id).order_by().first()
+        existing = rows.session_of(study, participant_id)
         if existing is not None:
             if existing.is_active:
                 existing.last_seen = now
@@ -107,6 +107,13 @@ def session_start(
         rows.insert(session)
         _assign(session, chosen, *fixed, rng)
         return SessionStart(session, resumed=False)
+
+
+def _fixed_items(study: Study) -> tuple[Item | None, list[Item]]:
+    """The study's practice item (or None) and its attention checks, in id order."""
+    fixed = rows.fixed_items(study)
+    practice = next((item for item in fixed if item.role == Item.Role.PRACTICE), None)
+    return practice, [item for item in fixed if item.is_attention_check]
 
 
 def _assign(

@@ -5,6 +5,7 @@ from __future__ import annotations
 import datetime as dt
 from collections import Counter
 
+import psycopg
 import pytest
 from django.db import DatabaseError, IntegrityError, connection, transaction
 from django.db.models import Count, Q
@@ -12,7 +13,7 @@ from django.db.models import Count, Q
 from evalsite.participation import rows, services
 from evalsite.participation.assignment import live_since
 from evalsite.participation.models import Assignment, Response, Session
-from evalsite.studies.models import Item
+from evalsite.studies.models import Item, Study
 from tests.evalsite.factories import add_stimuli, add_trap, create_study
 
 pytestmark = pytest.mark.django_db
@@ -214,3 +215,39 @@ def test_insert_many_stores_every_row_in_one_statement(study):
     assert [(a.item_id, a.position, a.swapped, a.served, a.answered, a.withdrawn) for a in stored] == [
         (a.item_id, a.position, a.swapped, a.served, None, False) for a in new
     ]
+
+
+def test_lock_study_reads_the_row_again(study):
+    Study.objects.filter(pk=study.pk).update(is_open=False)  # changed since ``study`` was read
+    with transaction.atomic():
+        locked = rows.lock_study(study)
+    assert _fields(locked) == _fields(Study.objects.get(pk=study.pk)) and locked.is_open is False
+
+
+def test_fixed_items_are_the_practice_and_the_attention_checks_in_id_order(study):
+    expected = Item.objects.filter(study=study).exclude(role=Item.Role.TEST).order_by("id")
+    found = rows.fixed_items(study)
+    assert [_fields(item) for item in found] == [_fields(item) for item in expected]
+    assert sorted(item.role for item in found) == [Item.Role.PRACTICE, Item.Role.TRAP]
+
+
+def test_session_of_finds_the_participants_session_only(study):
+    sessions = _started(study, 2)
+    found = rows.session_of(study, "p1")
+    assert _fields(found) == _fields(Session.objects.get(pk=sessions[1].pk)) and found.study is study
+    assert rows.session_of(study, "nobody") is None
+
+
+@pytest.mark.skipif(connection.vendor != "postgresql", reason="row locks are PostgreSQL's")
+@pytest.mark.django_db(transaction=True)  # committed rows: another connection must see them
+def test_lock_study_holds_an_exclusive_row_lock_on_postgresql(study):
+    params = connection.get_connection_params()
+    keys = ("dbname", "user", "password", "host", "port")
+    with psycopg.connect(**{k: params[k] for k in keys if params.get(k)}, autocommit=True) as other:
+        share = "SELECT 1 FROM studies_study WHERE id = %s FOR SHARE NOWAIT"
+        other.execute(share, [study.pk])  # nobody holds it yet
+        with transaction.atomic():
+            rows.lock_study(study)
+            with pytest.raises(psycopg.errors.LockNotAvailable):
+                other.execute(share, [study.pk])
+        other.execute(share, [study.pk])  # released with the transaction
