@@ -105,11 +105,6 @@ def session_by_token(token: str) -> Session | None:
     return session
 
 
-# A session's assignments still to answer. Booleans are compared with NOT, which both
-# PostgreSQL's booleans and SQLite's integers understand.
-_PENDING = "a.answered IS NULL AND NOT a.withdrawn"
-
-
 @functools.cache
 def _study_query(vendor: str, for_update: bool) -> tuple[str, _Columns]:
     study = _Columns(Study, "st")
@@ -156,6 +151,11 @@ def session_of(study: Study, participant_id: str) -> Session | None:
     session = columns.build(db, found[0], 0)
     session.study = study
     return session
+
+
+# A session's assignments still to answer. Booleans are compared with NOT, which both
+# PostgreSQL's booleans and SQLite's integers understand.
+_PENDING = "a.answered IS NULL AND NOT a.withdrawn"
 
 
 @functools.cache

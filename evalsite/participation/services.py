@@ -1,6 +1,7 @@
 """Writes for participation: start or resume a session, serve the next item, record a response,
-complete, log playback events. Each runs in one transaction and raises an ``ApiError`` before
-writing anything when the request is not acceptable, so nothing is recorded on any error.
+complete, log playback events. Each raises an ``ApiError`` before writing anything when the
+request is not acceptable, so nothing is recorded on any error, and each runs in one transaction,
+except serving the next item to a live session: that writes at most two independent values.
 """
 
 from __future__ import annotations
