@@ -44,7 +44,8 @@ def parse_database_url(url: str) -> dict:
         options = dict(parse_qsl(parts.query))
         # Django turns psycopg's prepared statements off (for transaction-mode poolers). Its own
         # queries are bound on the client and never prepared anyway; the participant API's hot
-        # reads (participation/rows.py) are, unless the URL says prepare_threshold=none.
+        # statements (participation/rows.py) are, once a connection has run one this many times,
+        # unless the URL says prepare_threshold=none.
         threshold = options.pop("prepare_threshold", "5")
         if threshold.lower() in ("", "none"):
             options["prepare_threshold"] = None

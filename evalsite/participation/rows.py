@@ -66,9 +66,11 @@ def _db():
 def _fetch(db, sql: str, params: list, rows: bool = True) -> list[tuple]:
     """Run one of this module's statements on ``db``; its rows if ``rows``, else [].
 
-    On PostgreSQL it is a prepared statement of the connection: planning these joins took
-    1-1.7 ms of the server's CPU each time, more than running them (Django's own cursor binds on
-    the client side, so it never prepares)."""
+    On PostgreSQL it becomes a prepared statement of the connection once the connection has run
+    it ``prepare_threshold`` times (5 unless ``DATABASE_URL`` says otherwise): planning these
+    joins took 1-1.7 ms of the server's CPU each time, more than running them, and Django's own
+    cursor binds on the client side, so it never prepares. A short-lived connection never pays
+    for preparing what it would not reuse."""
     if db.vendor != "postgresql":
         with db.cursor() as cursor:
             cursor.execute(sql, params)
@@ -78,7 +80,7 @@ def _fetch(db, sql: str, params: list, rows: bool = True) -> list[tuple]:
     # Django's wrapper turns psycopg's errors into django.db's (an unreachable database is then
     # a 503 like any other query's) and marks the connection for replacement.
     with db.wrap_database_errors, psycopg.Cursor(db.connection) as cursor:
-        cursor.execute(sql, params, prepare=True)
+        cursor.execute(sql, params)
         return cursor.fetchall() if rows else []
 
 

@@ -157,12 +157,22 @@ def test_a_failing_query_raises_djangos_database_error():
 @pytest.mark.skipif(connection.vendor != "postgresql", reason="prepared statements are PostgreSQL's")
 def test_hot_reads_are_prepared_statements_on_postgresql(study):
     (session,) = _started(study, 1)
-    rows.session_by_token(session.token)
-    rows.assignments(session, limit=2)
-    rows.progress(session)
-    with connection.cursor() as cursor:
-        cursor.execute("SELECT statement FROM pg_prepared_statements")
-        prepared = [statement for (statement,) in cursor.fetchall()]
+
+    def prepared() -> list[str]:
+        with connection.cursor() as cursor:
+            cursor.execute("SELECT statement FROM pg_prepared_statements")
+            return [statement for (statement,) in cursor.fetchall()]
+
+    threshold = connection.connection.prepare_threshold
+    assert threshold == 5  # DATABASE_URL's default
+    for _ in range(threshold - 1):
+        rows.session_by_token(session.token)
+    assert not any("WHERE s.token = $1" in statement for statement in prepared())  # not yet worth it
+    for _ in range(threshold + 1):
+        rows.session_by_token(session.token)
+        rows.assignments(session, limit=2)
+        rows.progress(session)
+    prepared = prepared()
     assert any("WHERE s.token = $1" in statement for statement in prepared)
     assert any("ORDER BY a.position LIMIT $2" in statement for statement in prepared)
     assert any(statement.startswith("SELECT COUNT(a.answered)") for statement in prepared)
