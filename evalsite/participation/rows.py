@@ -20,7 +20,7 @@ import psycopg
 from django.db import DEFAULT_DB_ALIAS, connection, connections
 from django.db.models import Model
 
-from evalsite.participation.models import Assignment, Session
+from evalsite.participation.models import Assignment, Response, Session
 from evalsite.studies.models import Item, Stimulus, Study
 
 
@@ -84,21 +84,29 @@ def _fetch(db, sql: str, params: list, rows: bool = True) -> list[tuple]:
         return cursor.fetchall() if rows else []
 
 
+# The columns the session and study look-ups go by; the keys are this module's, never a caller's.
+_SESSION_KEYS = {"token": "s.token", "id": "s.id"}
+_STUDY_KEYS = {"id": "st.id", "slug": "st.slug"}
+
+
 @functools.cache
-def _session_query(vendor: str) -> tuple[str, _Columns, _Columns]:
+def _session_query(vendor: str, key: str, for_update: bool) -> tuple[str, _Columns, _Columns]:
     session, study = _Columns(Session, "s"), _Columns(Study, "st")
     sql = (
         f"SELECT {session.sql}, {study.sql} FROM {_table(Session)} s "
-        f"INNER JOIN {_table(Study)} st ON st.id = s.study_id WHERE s.token = %s"
+        f"INNER JOIN {_table(Study)} st ON st.id = s.study_id WHERE {_SESSION_KEYS[key]} = %s"
     )
+    if for_update:  # the session's row only: the study's is every session start's to lock
+        sql += " FOR UPDATE OF s"
     return sql, session, study
 
 
-def session_by_token(token: str) -> Session | None:
-    """The session with this token, its study attached; None if there is none."""
+def _session_with_study(key: str, value, for_update: bool = False) -> Session | None:
     db = _db()
-    sql, session_columns, study_columns = _session_query(db.vendor)
-    found = _fetch(db, sql, [token])
+    sql, session_columns, study_columns = _session_query(
+        db.vendor, key, for_update and db.features.has_select_for_update
+    )
+    found = _fetch(db, sql, [value])
     if not found:
         return None
     row = found[0]
@@ -107,20 +115,56 @@ def session_by_token(token: str) -> Session | None:
     return session
 
 
+def session_by_token(token: str) -> Session | None:
+    """The session with this token, its study attached; None if there is none."""
+    return _session_with_study("token", token)
+
+
+def lock_session(session: Session) -> Session:
+    """The session's row, read again with its study and locked until the transaction ends (on
+    PostgreSQL; SQLite's write transactions are serialised already)."""
+    return _session_with_study("id", session.pk, for_update=True)
+
+
 @functools.cache
-def _study_query(vendor: str, for_update: bool) -> tuple[str, _Columns]:
+def _study_query(vendor: str, key: str, for_update: bool) -> tuple[str, _Columns]:
     study = _Columns(Study, "st")
-    sql = f"SELECT {study.sql} FROM {_table(Study)} st WHERE st.id = %s"
+    sql = f"SELECT {study.sql} FROM {_table(Study)} st WHERE {_STUDY_KEYS[key]} = %s"
     return sql + (" FOR UPDATE" if for_update else ""), study
+
+
+def _study(key: str, value, for_update: bool = False) -> Study | None:
+    db = _db()
+    sql, columns = _study_query(db.vendor, key, for_update and db.features.has_select_for_update)
+    found = _fetch(db, sql, [value])
+    return columns.build(db, found[0], 0) if found else None
+
+
+def study_by_slug(slug: str) -> Study | None:
+    """The study with this slug, or None."""
+    return _study("slug", slug)
 
 
 def lock_study(study: Study) -> Study:
     """The study's row, read again and locked until the transaction ends (on PostgreSQL; SQLite's
     write transactions are serialised already)."""
+    return _study("id", study.pk, for_update=True)
+
+
+@functools.cache
+def _completion_query(vendor: str) -> str:
+    return (
+        f"SELECT (SELECT COUNT(*) FROM {_table(Assignment)} a WHERE a.session_id = %s AND {_PENDING}), "
+        f"(SELECT COUNT(*) FROM {_table(Response)} r INNER JOIN {_table(Assignment)} a "
+        "ON a.id = r.assignment_id WHERE a.session_id = %s AND NOT r.correct)"
+    )
+
+
+def completion_counts(session: Session) -> tuple[int, int]:
+    """The session's items still to answer, and its failed attention checks."""
     db = _db()
-    sql, columns = _study_query(db.vendor, db.features.has_select_for_update)
-    (row,) = _fetch(db, sql, [study.pk])
-    return columns.build(db, row, 0)
+    ((remaining, failures),) = _fetch(db, _completion_query(db.vendor), [session.pk, session.pk])
+    return remaining, failures
 
 
 @functools.cache

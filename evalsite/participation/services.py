@@ -361,19 +361,18 @@ def session_complete(*, session: Session, now: dt.datetime | None = None) -> Com
     with transaction.atomic():
         # The session's row only: locking the joined study too would queue every completion
         # behind the session starts, which hold the study's row while they allocate.
-        session = Session.objects.select_for_update(of=("self",)).select_related("study").get(pk=session.pk)
+        session = rows.lock_session(session)
         if session.is_active:
-            remaining = session.assignments.filter(answered__isnull=True, withdrawn=False).count()
+            remaining, failures = rows.completion_counts(session)
             if remaining:
                 raise Conflict(f"{remaining} item(s) are still to be answered", code="not_finished")
-            failures = Response.objects.filter(assignment__session=session, correct=False).count()
             failed = failures > session.study.max_attention_failures
             session.status = Session.Status.FAILED_ATTENTION if failed else Session.Status.COMPLETED
             if failed:
                 _take_back_ratings(session)
             session.finished = now
             session.last_seen = now
-            session.save(update_fields=["status", "finished", "last_seen"])
+            rows.save_fields(session, "status", "finished", "last_seen")
         return completion_for(session)
 
 

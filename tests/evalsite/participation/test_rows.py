@@ -261,3 +261,29 @@ def test_lock_study_holds_an_exclusive_row_lock_on_postgresql(study):
             with pytest.raises(psycopg.errors.LockNotAvailable):
                 other.execute(share, [study.pk])
         other.execute(share, [study.pk])  # released with the transaction
+
+
+def test_lock_session_and_study_by_slug_read_what_the_orm_reads(study):
+    (session,) = _started(study, 1)
+    with transaction.atomic():
+        locked = rows.lock_session(session)
+    reference = Session.objects.select_related("study").get(pk=session.pk)
+    assert _fields(locked) == _fields(reference) and _fields(locked.study) == _fields(reference.study)
+    assert _fields(rows.study_by_slug(study.slug)) == _fields(Study.objects.get(slug=study.slug))
+    assert rows.study_by_slug("no-such-study") is None
+
+
+def test_completion_counts_match_the_orm_counts(study):
+    session, other = _started(study, 2)
+    pending = rows.assignments(session)
+    Assignment.objects.filter(pk=pending[0].pk).update(answered=T0)
+    Assignment.objects.filter(pk=pending[1].pk).update(withdrawn=True)
+    for assignment, correct in ((pending[0], False), (rows.assignments(other)[0], False)):
+        Response.objects.create(
+            assignment=assignment, answer="x", canonical="x", correct=correct, response_ms=1, played={}, created=T0
+        )
+    remaining = Assignment.objects.filter(session=session, answered__isnull=True, withdrawn=False).count()
+    failures = Response.objects.filter(assignment__session=session, correct=False).count()
+    assert rows.completion_counts(session) == (remaining, failures) == (len(pending) - 2, 1)
+    Response.objects.filter(assignment=pending[0]).update(correct=None)  # not an attention check
+    assert rows.completion_counts(session) == (len(pending) - 2, 0)
