@@ -1,5 +1,5 @@
 """Hand-written SQL for the participant API's hot paths: ``next`` and ``responses``, which every
-answer makes, and the item fills that every session start reads under the study's lock.
+answer makes, and session starts (which hold the study's lock) and completions, one per session.
 
 On the benchmark machine the ORM spends 0.4-1.2 ms of CPU building each of these statements, two
 to ten times what the database spends on them; at the crowd load of issue 9 that was most of the
