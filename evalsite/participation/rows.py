@@ -84,6 +84,11 @@ def _fetch(db, sql: str, params: list, rows: bool = True) -> list[tuple]:
         return cursor.fetchall() if rows else []
 
 
+# A session's assignments still to answer. Booleans are compared with NOT, which both
+# PostgreSQL's booleans and SQLite's integers understand.
+_PENDING = "a.answered IS NULL AND NOT a.withdrawn"
+
+
 # The columns the session and study look-ups go by; the keys are this module's, never a caller's.
 _SESSION_KEYS = {"token": "s.token", "id": "s.id"}
 _STUDY_KEYS = {"id": "st.id", "slug": "st.slug"}
@@ -197,11 +202,6 @@ def session_of(study: Study, participant_id: str) -> Session | None:
     session = columns.build(db, found[0], 0)
     session.study = study
     return session
-
-
-# A session's assignments still to answer. Booleans are compared with NOT, which both
-# PostgreSQL's booleans and SQLite's integers understand.
-_PENDING = "a.answered IS NULL AND NOT a.withdrawn"
 
 
 @functools.cache
