@@ -9,14 +9,17 @@
 Starts its own database (PostgreSQL from scripts/ensure-postgres, or an SQLite file under var/bench),
 a study of 0-second-minimum clips (so that must-watch does not throttle the bots), and gunicorn on a
 free port; then runs N participants as asyncio tasks over keep-alive HTTP/1.1 connections: start a
-session, then next / responses until done, then complete; each finished participant is replaced
+session, then next, then responses until done (each 201 carries the next item, as the page
+uses it), then complete; each finished participant is replaced
 by a new one until the time is up. Afterwards it checks, in the database, that every response that
 got a 201 is stored exactly once, that no response exists that did not get a 201, and that no item
 has more complete ratings than its target. With --kill-server-at T it sends SIGKILL to gunicorn
 (master and workers) at T seconds and starts it again; with --restart-database-at T it restarts
 PostgreSQL. With --think T each bot spends 0.5-1.5 T seconds on an item before answering, as a
-rater watching a clip does, and the bots arrive over the first T seconds; without it they answer
-at once (the stress test). Bots whose request failed retry it (the API is idempotent where it
+rater watching a clip does; without it they answer at once (the stress test). --ramp R spreads
+the first arrivals evenly over R seconds (with --think, by default one session's length, 10 T:
+a study's crowd is then at every point of its sessions, as in a running study, rather than
+starting and finishing all at once); the figures after the ramp are reported on their own. Bots whose request failed retry it (the API is idempotent where it
 must be: a second answer is a 409, a second session start resumes).
 """
 
@@ -39,6 +42,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 BIN = ROOT / ".venv" / "bin"
+ITEMS_PER_PARTICIPANT = 10
 
 
 def free_port() -> int:
@@ -93,7 +97,7 @@ from evalsite.studies.models import Stimulus
 sentences = [f"l{{i:03d}}" for i in range({items})]
 bare_stimuli(systems=["full"], sentences=sentences, emotions=["happy"])
 Stimulus.objects.update(duration=0.0)
-create_study(slug="load", kind="realism", systems=["full"], sentences=sentences, emotions=["happy"], ratings_per_item={ratings}, items_per_participant=10, reservation_timeout=600)
+create_study(slug="load", kind="realism", systems=["full"], sentences=sentences, emotions=["happy"], ratings_per_item={ratings}, items_per_participant={ITEMS_PER_PARTICIPANT}, reservation_timeout=600)
 """
     subprocess.run([str(BIN / "python"), "-c", code], cwd=ROOT, env=env, check=True)
     return "load"
@@ -172,10 +176,12 @@ class Connection:
 class Stats:
     def __init__(self):
         self.latency = {"sessions": [], "next": [], "responses": [], "complete": []}
+        self.when = {kind: [] for kind in self.latency}  # when each request started (perf_counter)
         self.accepted: set[tuple[str, int]] = set()
         self.errors: dict[str, int] = {}
         self.completed = 0
         self.full = False
+        self.start = 0.0
 
     def error(self, what: str):
         self.errors[what] = self.errors.get(what, 0) + 1
@@ -185,6 +191,7 @@ async def timed(stats: Stats, kind: str, call):
     t0 = time.perf_counter()
     result = await call
     stats.latency[kind].append(time.perf_counter() - t0)
+    stats.when[kind].append(t0)
     return result
 
 
@@ -236,13 +243,19 @@ async def participant(number: int, port: int, slug: str, stats: Stats, deadline:
             break
         else:
             return
+        shown = None  # what next answered, or the answer's 201 carried as "next"
         while time.perf_counter() < deadline:
             try:
-                status, body = await timed(stats, "next", connection.request("GET", f"/api/v1/sessions/{token}/next"))
-                if status != 200:
-                    stats.error(f"next {status}")
-                    await asyncio.sleep(0.5)
-                    continue
+                if shown is None:
+                    status, body = await timed(
+                        stats, "next", connection.request("GET", f"/api/v1/sessions/{token}/next")
+                    )
+                    if status != 200:
+                        stats.error(f"next {status}")
+                        await asyncio.sleep(0.5)
+                        continue
+                    shown = body
+                body, shown = shown, None
                 if body["item"] is None:
                     status, _ = await timed(
                         stats, "complete", connection.request("POST", f"/api/v1/sessions/{token}/complete", {})
@@ -262,6 +275,7 @@ async def participant(number: int, port: int, slug: str, stats: Stats, deadline:
                 if status == 201 or (status == 409 and body.get("error") == "already_answered"):
                     # A 409 "already answered" follows a retry whose first attempt was stored.
                     stats.accepted.add((token, item["id"]))
+                    shown = body.get("next")  # a 201 carries the next item, as the page uses it
                 elif status not in (409, 503):  # 409 reservation_expired: its place went elsewhere
                     stats.error(f"responses {status}")
             except ConnectionError:
@@ -271,14 +285,15 @@ async def participant(number: int, port: int, slug: str, stats: Stats, deadline:
         connection.close()
 
 
-async def crowd(port: int, slug: str, n: int, seconds: float, stats: Stats, faults, think: float = 0.0) -> float:
-    start = time.perf_counter()
+async def crowd(
+    port: int, slug: str, n: int, seconds: float, stats: Stats, faults, think: float = 0.0, ramp: float = 0.0
+) -> float:
+    start = stats.start = time.perf_counter()
     deadline = start + seconds
     counter = iter(range(10**9))
 
     async def slot():
-        if think:  # with think time, arrivals spread over the first item's length, not all at once
-            await asyncio.sleep(random.uniform(0, think))
+        await asyncio.sleep(random.uniform(0, ramp))
         while time.perf_counter() < deadline and not stats.full:
             await participant(next(counter), port, slug, stats, deadline, think)
 
@@ -313,6 +328,42 @@ print(json.dumps({{"rows": rows, "over_target": over}}))
     }
 
 
+def timeline(stats: Stats, elapsed: float, window: float = 5.0) -> list[str]:
+    """Per ``window`` seconds of the run: answers and session starts begun, and the p95 of next
+    and responses."""
+    lines = []
+    for low in range(0, int(elapsed // window) + 1):
+        begin, end = stats.start + low * window, stats.start + (low + 1) * window
+        chosen = {
+            kind: [v for t, v in zip(stats.when[kind], stats.latency[kind], strict=True) if begin <= t < end]
+            for kind in ("sessions", "next", "responses")
+        }
+        if chosen["responses"]:
+            lines.append(
+                f"  {low * window:5.1f}-{(low + 1) * window:<5.1f}s  {len(chosen['responses']) / window:5.0f} answers/s  "
+                f"{len(chosen['sessions']) / window:4.0f} starts/s  "
+                f"p95 next {percentile(chosen['next'], 0.95):7.1f} ms  responses {percentile(chosen['responses'], 0.95):7.1f} ms"
+            )
+    return lines
+
+
+def steady(stats: Stats, ramp: float, elapsed: float) -> str:
+    """Answers/s and the p95 of next and responses from the end of the ramp to the end of the run."""
+    since = stats.start + ramp
+    chosen = {
+        kind: [v for t, v in zip(stats.when[kind], stats.latency[kind], strict=True) if t >= since]
+        for kind in ("next", "responses")
+    }
+    rate = len(chosen["responses"]) / max(elapsed - ramp, 1e-9)
+    return (
+        f"  after the {ramp:g} s ramp: {rate:.0f} answers/s; p50/p95/p99 next "
+        + "/".join(f"{percentile(chosen['next'], q):.1f}" for q in (0.5, 0.95, 0.99))
+        + " ms, responses "
+        + "/".join(f"{percentile(chosen['responses'], q):.1f}" for q in (0.5, 0.95, 0.99))
+        + " ms"
+    )
+
+
 def percentile(values, q):
     values = sorted(values)
     return values[min(int(q * len(values)), len(values) - 1)] * 1000 if values else float("nan")
@@ -327,6 +378,16 @@ def main() -> None:
     parser.add_argument("--threads", type=int, default=2, help="threads per gunicorn worker")
     parser.add_argument("--items", type=int, default=2000)
     parser.add_argument("--ratings", type=int, default=50)
+    parser.add_argument(
+        "--ramp",
+        type=float,
+        default=None,
+        metavar="SECONDS",
+        help="spread the first arrivals over SECONDS (default: one session's length with --think, else 0)",
+    )
+    parser.add_argument(
+        "--timeline", type=float, default=0, metavar="SECONDS", help="answers/s and p95s per SECONDS of the run"
+    )
     parser.add_argument("--kill-server-at", type=float, default=None)
     parser.add_argument("--restart-database-at", type=float, default=None)
     parser.add_argument(
@@ -338,6 +399,7 @@ def main() -> None:
     args = parser.parse_args()
     from machine import describe
 
+    ramp = args.think * ITEMS_PER_PARTICIPANT if args.ramp is None else args.ramp
     connections = balanced_connections(args.participants, args.workers)
     url = database_url(args.database)
     slug = prepare(url, args.items, args.ratings)
@@ -371,7 +433,7 @@ def main() -> None:
 
     fault_task = faults if (args.kill_server_at is not None or args.restart_database_at is not None) else None
     try:
-        elapsed = asyncio.run(crowd(port, slug, args.participants, args.seconds, stats, fault_task, args.think))
+        elapsed = asyncio.run(crowd(port, slug, args.participants, args.seconds, stats, fault_task, args.think, ramp))
     finally:
         os.killpg(server["process"].pid, signal.SIGTERM)
         server["process"].wait()
@@ -387,6 +449,10 @@ def main() -> None:
             print(
                 f"  {kind:9s} n={len(values):6d}  p50 {percentile(values, 0.5):6.1f} ms  p95 {percentile(values, 0.95):6.1f} ms  p99 {percentile(values, 0.99):6.1f} ms"
             )
+    if ramp:
+        print(steady(stats, ramp, elapsed))
+    if args.timeline:
+        print("\n".join(timeline(stats, elapsed, args.timeline)))
     print(f"  errors: {stats.errors or 'none'}")
     for event in events:
         print(f"  fault: {event}")

@@ -91,24 +91,15 @@ def sessions_create(request, body, slug):
 @api_view("GET")
 def session_next(request, body, token):
     session = _session(token)
-    if not session.is_active:
-        return JsonResponse({"item": None, "complete": True, "progress": selectors.progress(session)})
-    current, upcoming = services.current_and_upcoming(session)
-    if current is None:
-        return JsonResponse({"item": None, "complete": True, "progress": selectors.progress(session)})
-    return JsonResponse(
-        {
-            "item": selectors.item_payload(current),
-            "progress": selectors.progress(session),
-            "preload": selectors.preload_stimuli(session, upcoming),
-        }
-    )
+    current, upcoming = services.current_and_upcoming(session) if session.is_active else (None, [])
+    return JsonResponse(selectors.shown_payload(session, current, upcoming, selectors.progress(session)))
 
 
 @api_view("POST")
 def session_responses(request, body, token):
+    session = _session(token)
     recorded = services.response_record(
-        session=_session(token),
+        session=session,
         item=body.get("item"),
         answer=body.get("answer"),
         response_ms=body.get("response_ms"),
@@ -116,7 +107,13 @@ def session_responses(request, body, token):
     )
     response = recorded.response
     return JsonResponse(
-        {"item": response.assignment.item_id, "answer": response.answer, "progress": recorded.progress}, status=201
+        {
+            "item": response.assignment.item_id,
+            "answer": response.answer,
+            "progress": recorded.progress,
+            "next": selectors.shown_payload(session, recorded.current, recorded.upcoming, recorded.progress),
+        },
+        status=201,
     )
 
 

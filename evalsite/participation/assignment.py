@@ -103,7 +103,8 @@ def item_fills(study: Study, now: dt.datetime, *, exclude_session: Session | Non
     item_id, target, complete, swapped = np.array(items, dtype=np.int64).reshape(-1, 4).T
     reserved, reserved_swapped = np.zeros(len(item_id), np.int64), np.zeros(len(item_id), np.int64)
     if len(live):
-        # Items are in id order, so each reserved item's row is found by binary search.
+        # Items are in id order, so each reserved item's row is found by binary search; the
+        # fixed items' reservations find none and are dropped.
         where = np.searchsorted(item_id, live[:, 0])
         known = (where < len(item_id)) & (item_id[np.minimum(where, len(item_id) - 1)] == live[:, 0])
         reserved[where[known]] = live[known, 1]

@@ -37,6 +37,10 @@ class Session(models.Model):
     class Meta:
         ordering = ["study", "started"]
         constraints = [models.UniqueConstraint(fields=["study", "participant_id"], name="one_session_per_participant")]
+        # Every session start counts the live sessions' reservations (assignment.item_fills).
+        indexes = [
+            models.Index(fields=["study", "last_seen"], condition=models.Q(status="active"), name="live_session")
+        ]
 
     def __str__(self) -> str:
         return f"{self.study.slug}: {self.participant_id}"
@@ -70,7 +74,15 @@ class Assignment(models.Model):
             models.UniqueConstraint(fields=["session", "item"], name="one_assignment_per_item"),
             models.UniqueConstraint(fields=["session", "position"], name="one_item_per_position"),
         ]
-        indexes = [models.Index(fields=["item", "answered"])]
+        indexes = [
+            models.Index(fields=["item", "answered"]),
+            # The reservations: without it each session start read every assignment ever made.
+            models.Index(
+                fields=["session", "item", "swapped"],
+                condition=models.Q(answered__isnull=True, withdrawn=False),
+                name="pending_assignment",
+            ),
+        ]
 
     def __str__(self) -> str:
         return f"{self.session} #{self.position}: item {self.item_id}"

@@ -43,6 +43,23 @@ ITEM = {
         "allow_replay": {"type": "boolean"},
     },
 }
+SHOWN = {
+    "type": "object",
+    "required": ["item", "complete", "progress"],
+    "properties": {
+        "item": {"oneOf": [ITEM, {"type": "null"}]},
+        "complete": {"type": "boolean"},
+        "progress": PROGRESS,
+        "preload": {
+            "type": "array",
+            "items": {
+                "type": "object",
+                "required": ["url", "media"],
+                "properties": {"url": {"type": "string"}, "media": {"enum": ["video", "audio"]}},
+            },
+        },
+    },
+}
 TOKEN = {"name": "token", "in": "path", "required": True, "schema": {"type": "string"}}
 
 
@@ -114,18 +131,7 @@ def openapi_document() -> dict:
                     "summary": "The item to show now",
                     "parameters": [TOKEN],
                     "responses": {
-                        "200": _json(
-                            {
-                                "type": "object",
-                                "properties": {
-                                    "item": {"oneOf": [ITEM, {"type": "null"}]},
-                                    "complete": {"type": "boolean"},
-                                    "progress": PROGRESS,
-                                    "preload": {"type": "array", "items": {"type": "string"}},
-                                },
-                            },
-                            "the current item, or null when all are answered",
-                        ),
+                        "200": _json(SHOWN, "the current item, or null when all are answered"),
                         **_errors(404, 405, 409),
                     },
                 }
@@ -147,7 +153,19 @@ def openapi_document() -> dict:
                         }
                     ),
                     "responses": {
-                        "201": _json({"type": "object"}, "recorded"),
+                        "201": _json(
+                            {
+                                "type": "object",
+                                "required": ["item", "answer", "progress", "next"],
+                                "properties": {
+                                    "item": {"type": "integer"},
+                                    "answer": {"type": "string"},
+                                    "progress": PROGRESS,
+                                    "next": SHOWN,
+                                },
+                            },
+                            "recorded; next is what GET next would now answer (the next item, served)",
+                        ),
                         **_errors(400, 404, 405, 409, 413),
                     },
                 }

@@ -17,7 +17,7 @@ from __future__ import annotations
 import functools
 
 import psycopg
-from django.db import DEFAULT_DB_ALIAS, connection, connections
+from django.db import DEFAULT_DB_ALIAS, connection, connections, transaction
 from django.db.models import Model
 
 from evalsite.participation.models import Assignment, Response, Session
@@ -273,13 +273,101 @@ def progress(session: Session) -> dict:
     return {"done": done, "total": total}
 
 
+def _column(model: type[Model], name: str) -> str:
+    return connection.ops.quote_name(model._meta.get_field(name).column)
+
+
+@functools.cache
+def _record_statement(vendor: str) -> tuple[str, list]:
+    """One statement for all of an answer's writes (PostgreSQL; see :func:`record_answer`)."""
+    quote = connection.ops.quote_name
+    fields = [field for field in Response._meta.concrete_fields if not field.primary_key]
+    columns = ", ".join(quote(field.column) for field in fields)
+    # Typed: in INSERT ... SELECT a NULL or a string parameter would otherwise be taken as text.
+    values = ", ".join(f"%s::{field.db_type(connection)}" for field in fields)
+    assignment, item = _table(Assignment), _table(Item)
+    answered, served, pk = _column(Assignment, "answered"), _column(Assignment, "served"), quote("id")
+    complete, swapped = _column(Item, "complete_ratings"), _column(Item, "complete_swapped")
+    sql = (
+        f"WITH answered AS (UPDATE {assignment} SET {answered} = %s WHERE {pk} = %s "
+        f"AND {answered} IS NULL AND NOT {_column(Assignment, 'withdrawn')} RETURNING {pk}), "
+        f"stored AS (INSERT INTO {_table(Response)} ({columns}) SELECT {values} FROM answered RETURNING {pk}), "
+        f"counted AS (UPDATE {item} SET {complete} = {complete} + 1, {swapped} = {swapped} + %s "
+        f"FROM answered WHERE {item}.{pk} = %s AND %s), "
+        f"shown AS (UPDATE {assignment} SET {served} = %s FROM answered "
+        f"WHERE {assignment}.{pk} = %s::bigint AND {assignment}.{served} IS NULL) "
+        f"SELECT stored.{pk}, p.* FROM stored, ({_progress_query(vendor)}) p"
+    )
+    return sql, fields
+
+
+@functools.cache
+def _answer_statements(vendor: str) -> tuple[str, str]:
+    """The guarded writes of :func:`record_answer`, one by one (SQLite)."""
+    assignment, answered, served = _table(Assignment), _column(Assignment, "answered"), _column(Assignment, "served")
+    withdrawn, pk = _column(Assignment, "withdrawn"), connection.ops.quote_name("id")
+    answer = (
+        f"UPDATE {assignment} SET {answered} = %s WHERE {pk} = %s "
+        f"AND {answered} IS NULL AND NOT {withdrawn} RETURNING {pk}"
+    )
+    serve = f"UPDATE {assignment} SET {served} = %s WHERE {pk} = %s AND {served} IS NULL"
+    return answer, serve
+
+
+def record_answer(response: Response, *, count: bool, serve: Assignment | None, session: Session, now) -> dict | None:
+    """Store a response to its assignment, if that is still unanswered and not withdrawn: the
+    response, the assignment's ``answered`` time (``now``), one more complete rating of its item
+    if ``count``, and ``serve``'s ``served`` time if it has none; all or nothing. Returns the
+    session's progress (:func:`progress`) with the answer counted, or None, having written
+    nothing, when the assignment was answered or withdrawn meanwhile.
+
+    On PostgreSQL this is one statement, so it needs no transaction around it: each round trip
+    to the server cost about 0.15 ms of its CPU and as much of the site's. On SQLite the writes go
+    one by one in a transaction.
+    """
+    db = _db()
+    found = response.assignment
+    at = Assignment._meta.get_field("answered").get_db_prep_save(now, db)
+    serve_id = None if serve is None else serve.pk
+    practice = Item.Role.PRACTICE.value
+    if db.vendor == "postgresql":
+        sql, fields = _record_statement(db.vendor)
+        values = [field.get_db_prep_save(field.pre_save(response, add=True), db) for field in fields]
+        params = [at, found.pk, *values, int(found.swapped), found.item_id, count, at, serve_id, session.pk, practice]
+        stored = _fetch(db, sql, params)
+        if not stored:
+            return None
+        ((response.pk, done, total),) = stored
+        # The statement's own snapshot is from before its writes.
+        done += found.item.role != practice
+    else:
+        answer_sql, serve_sql = _answer_statements(db.vendor)
+        with transaction.atomic(using=db.alias):
+            if not _fetch(db, answer_sql, [at, found.pk]):
+                return None
+            insert(response)
+            if count:
+                count_rating(found.item_id, found.swapped)
+            if serve_id is not None:
+                _fetch(db, serve_sql, [at, serve_id], rows=False)
+            ((done, total),) = _fetch(db, _progress_query(db.vendor), [session.pk, practice])
+    response._state.adding, response._state.db = False, db.alias
+    found.answered = now
+    if serve is not None:
+        serve.served = now
+    return {"done": done, "total": total}
+
+
 @functools.cache
 def _fill_queries(vendor: str, excluding: bool) -> tuple[str, str]:
+    # Reservations of every item, fixed ones too: the caller keeps the test items' (joining the
+    # items here to pick them cost a hash join over all of the study's items).
     reserved = (
         "SELECT a.item_id, COUNT(*), SUM(CASE WHEN a.swapped THEN 1 ELSE 0 END) "
         f"FROM {_table(Assignment)} a INNER JOIN {_table(Session)} s ON s.id = a.session_id "
-        f"INNER JOIN {_table(Item)} i ON i.id = a.item_id "
-        "WHERE s.study_id = %s AND s.status = %s AND s.last_seen > %s AND i.role = %s "
+        # The status as a literal: a prepared statement's generic plan could not otherwise use
+        # the partial index of live sessions, whose condition it is.
+        f"WHERE s.study_id = %s AND s.status = '{Session.Status.ACTIVE.value}' AND s.last_seen > %s "
         f"AND {_PENDING}{' AND a.session_id <> %s' if excluding else ''} GROUP BY a.item_id"
     )
     items = (
@@ -292,17 +380,18 @@ def _fill_queries(vendor: str, excluding: bool) -> tuple[str, str]:
 def item_fill_rows(study: Study, live_since, exclude_session: Session | None = None) -> tuple[list, list]:
     """What :func:`evalsite.participation.assignment.item_fills` counts, as rows.
 
-    Returns the live reservations per test item, ``(item_id, reserved, reserved_swapped)`` for
-    the unanswered, not withdrawn assignments of active sessions seen after ``live_since``
-    (``exclude_session``'s left out); then every test item as ``(id, target, complete,
-    complete_swapped)`` in id order. Read in that order: see ``item_fills``.
+    Returns the live reservations per item, ``(item_id, reserved, reserved_swapped)`` for the
+    unanswered, not withdrawn assignments of active sessions seen after ``live_since``
+    (``exclude_session``'s left out; the fixed items' are there too, for the caller to drop);
+    then every test item as ``(id, target, complete, complete_swapped)`` in id order. Read in
+    that order: see ``item_fills``.
     """
     db = _db()
     reserved_sql, items_sql = _fill_queries(db.vendor, exclude_session is not None)
     test = Item.Role.TEST.value
     since = db.ops.adapt_datetimefield_value(live_since)
     excluded = [] if exclude_session is None else [exclude_session.pk]
-    reserved = _fetch(db, reserved_sql, [study.pk, Session.Status.ACTIVE.value, since, test, *excluded])
+    reserved = _fetch(db, reserved_sql, [study.pk, since, *excluded])
     return reserved, _fetch(db, items_sql, [study.pk, test])
 
 

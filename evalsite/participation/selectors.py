@@ -55,3 +55,16 @@ def preload_stimuli(session: Session, upcoming: list[Assignment]) -> list[dict]:
         for row in upcoming
         for _, stimulus in kind.slot_stimuli(row.item, swapped=row.swapped)
     ]
+
+
+def shown_payload(session: Session, current: Assignment | None, upcoming: list[Assignment], progress: dict) -> dict:
+    """What ``next`` answers (and ``responses`` carries as ``next``): the item to show now with
+    the clips to preload after it, or ``complete`` when there is none."""
+    if current is None:
+        return {"item": None, "complete": True, "progress": progress}
+    return {
+        "item": item_payload(current),
+        "complete": False,
+        "progress": progress,
+        "preload": preload_stimuli(session, upcoming),
+    }

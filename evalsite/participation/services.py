@@ -208,13 +208,18 @@ def current_and_upcoming(
 
 
 def _serve(session: Session, now: dt.datetime, upcoming: int) -> tuple[Assignment | None, list[Assignment]]:
-    found = rows.assignments(session, limit=1 + upcoming)
-    pending = found[0] if found else None
-    if pending is not None and pending.served is None:
-        pending.served = now
-        rows.save_fields(pending, "served")
+    return _show(session, rows.assignments(session, limit=1 + upcoming), now)
+
+
+def _show(session: Session, pending: list[Assignment], now: dt.datetime) -> tuple[Assignment | None, list[Assignment]]:
+    """Serve the first of ``pending`` (the session's pending assignments in order) if it is new,
+    renew the session's ``last_seen``; the first and the rest."""
+    current = pending[0] if pending else None
+    if current is not None and current.served is None:
+        current.served = now
+        rows.save_fields(current, "served")
     _touch(session, now)
-    return pending, found[1:]
+    return current, pending[1:]
 
 
 def _replace(session: Session, study: Study, now: dt.datetime) -> None:
@@ -243,8 +248,16 @@ def _validated_body(item, answer, response_ms, played) -> tuple[int, str, int, d
 
 @dataclass
 class RecordedResponse:
+    """A stored answer, and what :func:`current_and_upcoming` would return right after it."""
+
     response: Response
     progress: dict  # the session's progress with this answer counted (selectors.progress)
+    current: Assignment | None  # the next item to show, served; None when all are answered
+    upcoming: list[Assignment]  # the one after it (for preloading), or none
+
+
+# Items read after the one answered: the next to show and the one after it, to preload.
+_FOLLOWING = 2
 
 
 def response_record(
@@ -253,61 +266,96 @@ def response_record(
     """Record the answer to the item being shown; refuse anything else before writing.
 
     Raises ``BadRequest`` (malformed, not assigned, not a choice, answered sooner than the clips
-    allow), ``Conflict`` (answered already, not the current item, place lost). The progress comes
-    from the same transaction: if the database fails before it is read, the answer is rolled
-    back with it and never stored without its acknowledgement.
+    allow), ``Conflict`` (answered already, not the current item, place lost). The answer and
+    its acknowledgement (the progress) come from one write that stores all of it or nothing, so
+    a failing database never leaves an answer stored without it. The next item is served by the
+    same write, so the participant's page needs no ``next`` request between items.
     """
     now = _now(now)
     item_id, answer, response_ms, played = _validated_body(item, answer, response_ms, played)
     _require_active(session)
-    kind = kind_of(session.study)
+    if _lapsed(session, now):
+        return _record_after_lapse(session, item_id, answer, response_ms, played, now)
+    # No lock: the write stores nothing unless the assignment is still unanswered, so of two
+    # copies of one request only the first is stored, and the second is told so.
+    response, following = _answerable(session, item_id, answer, response_ms, played, now)
+    shown = following[0] if following else None
+    progress = _store(session, response, serve=shown if shown is not None and shown.served is None else None, now=now)
+    _touch(session, now)
+    return RecordedResponse(response, progress, shown, following[1:])
+
+
+def _record_after_lapse(session: Session, item_id: int, answer, response_ms, played, now) -> RecordedResponse:
+    """``response_record`` for a session back after its reservations lapsed: someone else may
+    have taken the item's place meanwhile, which only the study's lock can settle. Then the item
+    is withdrawn (and replaced if another has room) and the answer is not recorded."""
     with transaction.atomic():
-        lapsed = _lapsed(session, now)
-        if lapsed:
-            _lock_study(session.study)
-        # This item's assignment and the first other pending one, locked: two copies of one
-        # request are serialised, and the second finds the first's answer.
-        candidates = rows.assignments(session, item_id=item_id, limit=2, for_update=True)
-        found = candidates[0] if candidates and candidates[0].item_id == item_id else None
-        if found is None or found.withdrawn:
-            raise BadRequest(f"item {item_id} is not assigned to this session", code="item_not_assigned")
-        if found.answered is not None:
-            raise Conflict(f"item {item_id} has been answered already", code="already_answered")
-        # The item being shown is the pending one placed first.
-        current = min((row for row in candidates if row.answered is None), key=lambda row: row.position)
-        if found.served is None or current.pk != found.pk:
-            raise Conflict(f"item {item_id} is not the item being shown", code="out_of_order")
-        canonical = kind.canonical(kind.validate(answer), swapped=found.swapped)
-        _check_watched(kind, found, played, now)
-        # Someone else may have taken this place while the session was away: then the item is
-        # withdrawn (and replaced if another has room) and the answer is not recorded.
-        if lapsed:
-            _reclaim(session, session.study, now)
-            found.refresh_from_db(fields=["withdrawn"])
+        _lock_study(session.study)
+        response, _ = _answerable(session, item_id, answer, response_ms, played, now, lock=True)
+        found = response.assignment
+        _reclaim(session, session.study, now)
+        found.refresh_from_db(fields=["withdrawn"])
         place_lost = found.withdrawn
-        if not place_lost:
-            response = Response(
-                assignment=found,
-                answer=answer,
-                canonical=canonical,
-                correct=(canonical in found.item.expected) if found.item.is_attention_check else None,
-                response_ms=response_ms,
-                played=played,
-                created=now,
-            )
-            rows.insert(response)
-            found.answered = now
-            rows.save_fields(found, "answered")
-            if found.item.role == Item.Role.TEST:
-                rows.count_rating(found.item_id, found.swapped)
-        _touch(session, now)
-        progress = rows.progress(session)
+        if place_lost:
+            _touch(session, now)
+        else:
+            progress = _store(session, response, serve=None, now=now)
+            current, upcoming = _serve(session, now, upcoming=_FOLLOWING - 1)  # after the reclaim's changes
     if place_lost:
         raise Conflict(
             f"item {item_id} went to another participant while this session was away; go on with the next",
             code="reservation_expired",
         )
-    return RecordedResponse(response, progress)
+    return RecordedResponse(response, progress, current, upcoming)
+
+
+def _answerable(
+    session: Session, item_id: int, answer, response_ms: int, played: dict, now: dt.datetime, lock: bool = False
+) -> tuple[Response, list[Assignment]]:
+    """The (unsaved) response to the assignment being shown, if that is ``item_id``'s and may be
+    answered now, and the pending assignments after it, in order. Raises otherwise, having
+    written nothing. ``lock`` holds the rows until the transaction ends."""
+    kind = kind_of(session.study)
+    # This item's assignment first, then the first pending ones: enough to tell whether it is
+    # the one being shown, and to serve the next.
+    candidates = rows.assignments(session, item_id=item_id, limit=1 + _FOLLOWING, for_update=lock)
+    found = candidates[0] if candidates and candidates[0].item_id == item_id else None
+    if found is None or found.withdrawn:
+        raise BadRequest(f"item {item_id} is not assigned to this session", code="item_not_assigned")
+    if found.answered is not None:
+        raise Conflict(f"item {item_id} has been answered already", code="already_answered")
+    # The item being shown is the pending one placed first.
+    current = min((row for row in candidates if row.answered is None), key=lambda row: row.position)
+    if found.served is None or current.pk != found.pk:
+        raise Conflict(f"item {item_id} is not the item being shown", code="out_of_order")
+    canonical = kind.canonical(kind.validate(answer), swapped=found.swapped)
+    _check_watched(kind, found, played, now)
+    response = Response(
+        assignment=found,
+        answer=answer,
+        canonical=canonical,
+        correct=(canonical in found.item.expected) if found.item.is_attention_check else None,
+        response_ms=response_ms,
+        played=played,
+        created=now,
+    )
+    return response, candidates[1:]
+
+
+def _store(session: Session, response: Response, serve: Assignment | None, now: dt.datetime) -> dict:
+    """Write ``response`` (serving ``serve``, if given, with it); the progress with it counted.
+    Raises ``Conflict`` if its assignment was answered or withdrawn since it was read."""
+    found = response.assignment
+    progress = rows.record_answer(
+        response, count=found.item.role == Item.Role.TEST, serve=serve, session=session, now=now
+    )
+    if progress is None:
+        # A copy of this request got there first, or (rarer) a returning copy withdrew the item.
+        again = rows.assignments(session, item_id=found.item_id, limit=1)
+        if again and again[0].item_id == found.item_id and again[0].withdrawn:
+            raise Conflict(f"item {found.item_id} went to another participant", code="reservation_expired")
+        raise Conflict(f"item {found.item_id} has been answered already", code="already_answered")
+    return progress
 
 
 def _check_watched(kind, found: Assignment, played: dict[str, float], now: dt.datetime) -> None:

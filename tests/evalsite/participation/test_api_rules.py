@@ -257,3 +257,38 @@ def test_next_preloads_the_clips_of_the_item_after_it(client, study):
     for this, following in itertools.pairwise(shown):
         assert [p["url"] for p in this["preload"]] == [s["url"] for s in following["item"]["stimuli"]]
     assert shown[-1]["preload"] == []
+
+
+def test_an_answer_carries_the_next_item_already_served(client, study):
+    token = start(client, study)
+    first = current(client, token)
+    answered = post(
+        client,
+        f"/api/v1/sessions/{token}/responses",
+        {"item": first["id"], "answer": "left", "response_ms": 500, "played": watched(first)},
+    )
+    assert answered.status_code == 201
+    carried = answered.json()["next"]
+    assert carried["item"]["id"] != first["id"] and carried["complete"] is False
+    assert Assignment.objects.get(session__token=token, item_id=carried["item"]["id"]).served is not None
+    assert carried == client.get(f"/api/v1/sessions/{token}/next").json()  # what next answers now
+    assert carried["progress"] == answered.json()["progress"] == {"done": 1, "total": 2}
+    second = carried["item"]
+    last = post(
+        client,
+        f"/api/v1/sessions/{token}/responses",
+        {"item": second["id"], "answer": "right", "response_ms": 500, "played": watched(second)},
+    )
+    assert last.json()["next"] == {"item": None, "complete": True, "progress": {"done": 2, "total": 2}}
+    assert client.get(f"/api/v1/sessions/{token}/next").json() == last.json()["next"]
+
+
+def test_a_refused_answer_serves_nothing(client, study):
+    token = start(client, study)
+    item = current(client, token)
+    refused = post(
+        client, f"/api/v1/sessions/{token}/responses", {"item": item["id"], "answer": "maybe", "response_ms": 5}
+    )
+    assert_error(refused, 400, "invalid_answer")
+    assert "next" not in refused.json()
+    assert Assignment.objects.filter(session__token=token, served__isnull=False).count() == 1

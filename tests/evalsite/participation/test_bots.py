@@ -11,7 +11,7 @@ pytestmark = pytest.mark.django_db
 
 
 def play(client, study, participant="bot-1", answer_for=None) -> dict:
-    """Take part as a careful participant: watch everything, answer, complete."""
+    """Take part as a careful participant, as the page does: watch everything, answer, complete."""
     answer_for = answer_for or (lambda item: item["choices"][0]["value"])
     created = client.post(
         f"/api/v1/studies/{study.slug}/sessions",
@@ -21,8 +21,8 @@ def play(client, study, participant="bot-1", answer_for=None) -> dict:
     assert created.status_code == 201, created.json()
     token = created.json()["session"]
     seen = []
+    nxt = client.get(f"/api/v1/sessions/{token}/next").json()
     while True:
-        nxt = client.get(f"/api/v1/sessions/{token}/next").json()
         if nxt["item"] is None:
             assert nxt["complete"] is True
             break
@@ -35,6 +35,7 @@ def play(client, study, participant="bot-1", answer_for=None) -> dict:
             content_type="application/json",
         )
         assert answered.status_code == 201, answered.json()
+        nxt = answered.json()["next"]  # the next item comes with the answer, as the page uses it
     done = client.post(f"/api/v1/sessions/{token}/complete", content_type="application/json")
     assert done.status_code == 200
     return {"token": token, "items": seen, **done.json(), "items_total": created.json()["items_total"]}

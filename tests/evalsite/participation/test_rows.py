@@ -134,18 +134,20 @@ def test_item_fill_rows_count_what_the_orm_counts(study):
     swapped = Counter()
     for a in Assignment.objects.filter(
         session__study=study, session__status="active", session__last_seen__gt=since,
-        answered__isnull=True, withdrawn=False, item__role=Item.Role.TEST,
+        answered__isnull=True, withdrawn=False,
     ):  # fmt: skip
         reference[a.item_id] += 1
         swapped[a.item_id] += a.swapped
     assert {item: (n, s) for item, n, s in live} == {item: (n, swapped[item]) for item, n in reference.items()}
-    assert sum(n for _, n, _ in live) == 4 + 3  # two live sessions' test items, one answered
+    test = set(Item.objects.filter(study=study, role=Item.Role.TEST).values_list("id", flat=True))
+    assert sum(n for item, n, _ in live if item in test) == 4 + 3  # two live sessions' test items, one answered
+    assert sum(n for item, n, _ in live if item not in test) == 2 * 2  # and their practice item and trap
     test_items = Item.objects.filter(study=study, role=Item.Role.TEST).order_by("id")
     assert [tuple(row) for row in items] == list(
         test_items.values_list("id", "target_ratings", "complete_ratings", "complete_swapped")
     )
     live_without, _ = rows.item_fill_rows(study, since, exclude_session=sessions[1])
-    assert sum(n for _, n, _ in live_without) == 3
+    assert sum(n for item, n, _ in live_without if item in test) == 3
 
 
 def test_a_failing_query_raises_djangos_database_error():
@@ -287,3 +289,88 @@ def test_completion_counts_match_the_orm_counts(study):
     assert rows.completion_counts(session) == (remaining, failures) == (len(pending) - 2, 1)
     Response.objects.filter(assignment=pending[0]).update(correct=None)  # not an attention check
     assert rows.completion_counts(session) == (len(pending) - 2, 0)
+
+
+def _response(assignment, answer="left") -> Response:
+    return Response(
+        assignment=assignment, answer=answer, canonical="first", correct=None, response_ms=900,
+        played={"left": 2.0}, created=T0,
+    )  # fmt: skip
+
+
+def test_record_answer_stores_everything_once_and_returns_the_progress(study):
+    (session,) = _started(study, 1)
+    practice, rated, following, *_ = rows.assignments(session)
+    assert practice.item.role == Item.Role.PRACTICE and rated.item.role == Item.Role.TEST
+    later = T0 + dt.timedelta(seconds=7, microseconds=3)
+    before = Item.objects.get(pk=rated.item_id)
+    response = _response(rated)
+    progress = rows.record_answer(response, count=True, serve=following, session=session, now=later)
+    assert progress == rows.progress(session)  # the statement's own writes counted
+    assert progress["done"] == 1
+    stored = Response.objects.get(assignment=rated)
+    assert response.pk == stored.pk and _fields(stored) == _fields(response)
+    assert Assignment.objects.get(pk=rated.pk).answered == later == rated.answered
+    assert Assignment.objects.get(pk=following.pk).served == later == following.served
+    after = Item.objects.get(pk=rated.item_id)
+    assert after.complete_ratings == before.complete_ratings + 1
+    assert after.complete_swapped == before.complete_swapped + rated.swapped
+    # A second answer to it writes nothing: no response, no count, no new serving time.
+    assert rows.record_answer(_response(rated, "right"), count=True, serve=following, session=session, now=T0) is None
+    assert Response.objects.filter(assignment=rated).count() == 1
+    assert Item.objects.get(pk=rated.item_id).complete_ratings == after.complete_ratings
+    assert Assignment.objects.get(pk=following.pk).served == later
+
+
+def test_record_answer_leaves_a_withdrawn_assignment_and_counts_only_when_told(study):
+    (session,) = _started(study, 1)
+    practice, rated, following, *_ = rows.assignments(session)
+    Assignment.objects.filter(pk=following.pk).update(withdrawn=True)
+    assert rows.record_answer(_response(following), count=True, serve=None, session=session, now=T0) is None
+    assert not Response.objects.filter(assignment=following).exists()
+    counts = Item.objects.get(pk=practice.item_id).complete_ratings
+    progress = rows.record_answer(_response(practice), count=False, serve=None, session=session, now=T0)
+    assert progress == rows.progress(session) and progress["done"] == 0  # the practice item is not counted
+    assert Item.objects.get(pk=practice.item_id).complete_ratings == counts
+    assert Assignment.objects.get(pk=rated.pk).served is None  # served nothing it was not told to
+
+
+@pytest.mark.skipif(connection.vendor != "postgresql", reason="concurrent writers need PostgreSQL's row locks")
+@pytest.mark.django_db(transaction=True)
+def test_copies_of_one_answer_sent_at_once_are_stored_once(study):
+    """The answer is written without a lock taken first: of simultaneous copies, one is stored
+    and every other is told it was answered already, on every try."""
+    from concurrent.futures import ThreadPoolExecutor
+    from threading import Barrier
+
+    from django.db import connections
+
+    from evalsite.core.errors import Conflict
+
+    copies, tries = 4, 4  # (the study has places for four sessions)
+    sessions = _started(study, tries)
+    outcomes = []
+    for session in sessions:
+        shown = services.current_assignment(session, now=T0)
+        barrier = Barrier(copies)
+
+        def answer(session=session, shown=shown, barrier=barrier):
+            try:
+                barrier.wait()
+                services.response_record(
+                    session=session, item=shown.item_id, answer="left", response_ms=900,
+                    played={"left": 9.0, "right": 9.0}, now=T0 + dt.timedelta(seconds=30),
+                )  # fmt: skip
+                return "stored"
+            except Conflict as conflict:
+                return conflict.code
+            finally:
+                connections.close_all()
+
+        with ThreadPoolExecutor(copies) as pool:
+            outcomes.append(Counter(pool.map(lambda _: answer(), range(copies))))
+        assert Response.objects.filter(assignment__session=session, assignment__item_id=shown.item_id).count() == 1
+    assert all(outcome == Counter(stored=1, already_answered=copies - 1) for outcome in outcomes), outcomes
+    # The practice item is every session's first: its counter is never touched.
+    practice = Item.objects.get(study=study, role=Item.Role.PRACTICE)
+    assert practice.complete_ratings == 0

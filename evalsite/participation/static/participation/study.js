@@ -206,19 +206,21 @@
 
   async function next() {
     const result = await call("GET", `/sessions/${token}/next`);
-    if (!result.ok) {
-      status(result.data.message);
-      return;
-    }
-    setProgress(result.data.progress);
-    if (result.data.item === null) {
+    if (result.ok) proceed(result.data);
+    else status(result.data.message);
+  }
+
+  // Show what `next` answered (a recorded answer carries the same, so no request is needed).
+  async function proceed(shown) {
+    setProgress(shown.progress);
+    if (shown.item === null) {
       const done = await call("POST", `/sessions/${token}/complete`);
       if (done.ok) finish(done.data.completion_code, done.data.redirect_url);
       else status(done.data.message);
       return;
     }
-    render(result.data.item);
-    preload(result.data.preload);
+    render(shown.item);
+    preload(shown.preload);
   }
 
   let sending = false;
@@ -235,7 +237,9 @@
       played: current.played,
     });
     sending = false;
-    if (result.ok || result.data.error === "reservation_expired" || result.data.error === "already_answered") {
+    if (result.ok) {
+      proceed(result.data.next);
+    } else if (result.data.error === "reservation_expired" || result.data.error === "already_answered") {
       next();
     } else {
       status(result.data.message);
