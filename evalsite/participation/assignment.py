@@ -92,12 +92,24 @@ class Fills:
 
 
 def item_fills(study: Study, now: dt.datetime, *, exclude_session: Session | None = None) -> Fills:
-    """The fill of every rated (test) item of ``study``, leaving one session's reservations out."""
-    found = rows.item_fill_rows(study, live_since(study, now), exclude_session)
-    item_id, target, complete, complete_swapped, reserved, reserved_swapped = (
-        np.array(found, dtype=np.int64).reshape(-1, 6).T
-    )
-    return Fills(item_id, target, complete, reserved, complete_swapped + reserved_swapped)
+    """The fill of every rated (test) item of ``study``, leaving one session's reservations out.
+
+    Live reservations are read before the items' complete-rating counters: an answer committed
+    in between is then counted twice (reserved and complete), never missed, so the allocator can
+    under-assign by one for a moment but never over-assign.
+    """
+    live, items = rows.item_fill_rows(study, live_since(study, now), exclude_session)
+    live = np.array(live, dtype=np.int64).reshape(-1, 3)
+    item_id, target, complete, swapped = np.array(items, dtype=np.int64).reshape(-1, 4).T
+    reserved, reserved_swapped = np.zeros(len(item_id), np.int64), np.zeros(len(item_id), np.int64)
+    if len(live):
+        # Items are in id order, so each reserved item's row is found by binary search; the
+        # fixed items' reservations find none and are dropped.
+        where = np.searchsorted(item_id, live[:, 0])
+        known = (where < len(item_id)) & (item_id[np.minimum(where, len(item_id) - 1)] == live[:, 0])
+        reserved[where[known]] = live[known, 1]
+        reserved_swapped[where[known]] = live[known, 2]
+    return Fills(item_id, target, complete, reserved, swapped + reserved_swapped)
 
 
 def choose_items(fills: Fills, count: int, rng: np.random.Generator, *, exclude: set[int] = frozenset()) -> list[Fill]:

@@ -359,41 +359,40 @@ def record_answer(response: Response, *, count: bool, serve: Assignment | None, 
 
 
 @functools.cache
-def _fills_query(vendor: str, excluding: bool) -> str:
-    # The reservations are aggregated first and joined to the items after: grouping the items
-    # with their reservations would hash every assignment's row against all of the study's items.
+def _fill_queries(vendor: str, excluding: bool) -> tuple[str, str]:
+    # Reservations of every item, fixed ones too: the caller keeps the test items' (joining the
+    # items here to pick them cost a hash join over all of the study's items).
     reserved = (
-        "SELECT a.item_id, COUNT(*) AS n, SUM(CASE WHEN a.swapped THEN 1 ELSE 0 END) AS n_swapped "
+        "SELECT a.item_id, COUNT(*), SUM(CASE WHEN a.swapped THEN 1 ELSE 0 END) "
         f"FROM {_table(Assignment)} a INNER JOIN {_table(Session)} s ON s.id = a.session_id "
         # The status as a literal: a prepared statement's generic plan could not otherwise use
         # the partial index of live sessions, whose condition it is.
         f"WHERE s.study_id = %s AND s.status = '{Session.Status.ACTIVE.value}' AND s.last_seen > %s "
         f"AND {_PENDING}{' AND a.session_id <> %s' if excluding else ''} GROUP BY a.item_id"
     )
-    return (
-        "SELECT i.id, i.target_ratings, i.complete_ratings, i.complete_swapped, "
-        f"COALESCE(r.n, 0), COALESCE(r.n_swapped, 0) FROM {_table(Item)} i LEFT OUTER JOIN ({reserved}) r "
-        "ON r.item_id = i.id WHERE i.study_id = %s AND i.role = %s ORDER BY i.id"
+    items = (
+        f"SELECT id, target_ratings, complete_ratings, complete_swapped FROM {_table(Item)} "
+        "WHERE study_id = %s AND role = %s ORDER BY id"
     )
+    return reserved, items
 
 
-def item_fill_rows(study: Study, live_since, exclude_session: Session | None = None) -> list[tuple]:
-    """What :func:`evalsite.participation.assignment.item_fills` counts, as rows: every test item
-    of the study in id order as ``(id, target, complete, complete_swapped, reserved,
-    reserved_swapped)``. Its reservations are its unanswered, not withdrawn assignments of active
-    sessions seen after ``live_since`` (``exclude_session``'s left out).
+def item_fill_rows(study: Study, live_since, exclude_session: Session | None = None) -> tuple[list, list]:
+    """What :func:`evalsite.participation.assignment.item_fills` counts, as rows.
 
-    One statement, so the counters and the reservations are of one moment: an answer committed
-    while they are read is counted once, as complete or as reserved, never twice or not at all.
+    Returns the live reservations per item, ``(item_id, reserved, reserved_swapped)`` for the
+    unanswered, not withdrawn assignments of active sessions seen after ``live_since``
+    (``exclude_session``'s left out; the fixed items' are there too, for the caller to drop);
+    then every test item as ``(id, target, complete, complete_swapped)`` in id order. Read in
+    that order: see ``item_fills``.
     """
     db = _db()
+    reserved_sql, items_sql = _fill_queries(db.vendor, exclude_session is not None)
+    test = Item.Role.TEST.value
     since = db.ops.adapt_datetimefield_value(live_since)
     excluded = [] if exclude_session is None else [exclude_session.pk]
-    return _fetch(
-        db,
-        _fills_query(db.vendor, exclude_session is not None),
-        [study.pk, since, *excluded, study.pk, Item.Role.TEST.value],
-    )
+    reserved = _fetch(db, reserved_sql, [study.pk, since, *excluded])
+    return reserved, _fetch(db, items_sql, [study.pk, test])
 
 
 @functools.cache

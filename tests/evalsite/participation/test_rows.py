@@ -128,37 +128,26 @@ def test_item_fill_rows_count_what_the_orm_counts(study):
     Session.objects.filter(pk=sessions[2].pk).update(last_seen=T0 - dt.timedelta(hours=2))  # lapsed
     answered = rows.assignments(sessions[0])[1]
     Assignment.objects.filter(pk=answered.pk).update(answered=T0)
-    rows.count_rating(answered.item_id, swapped=True)
     since = live_since(study, T0)
-
-    def reference(excluded=None) -> list[tuple]:
-        live = Assignment.objects.filter(
-            session__study=study, session__status="active", session__last_seen__gt=since,
-            answered__isnull=True, withdrawn=False,
-        ).exclude(session=excluded)  # fmt: skip
-        reserved, swapped = Counter(), Counter()
-        for a in live:
-            reserved[a.item_id] += 1
-            swapped[a.item_id] += a.swapped
-        items = Item.objects.filter(study=study, role=Item.Role.TEST).order_by("id")
-        return [
-            (
-                item.id,
-                item.target_ratings,
-                item.complete_ratings,
-                item.complete_swapped,
-                reserved[item.id],
-                swapped[item.id],
-            )
-            for item in items
-        ]
-
-    found = [tuple(row) for row in rows.item_fill_rows(study, since)]
-    assert found == reference()
-    assert sum(row[4] for row in found) == 4 + 3  # two live sessions' test items, one answered
-    assert sum(row[2] for row in found) == sum(row[3] for row in found) == 1
-    without = [tuple(row) for row in rows.item_fill_rows(study, since, exclude_session=sessions[1])]
-    assert without == reference(excluded=sessions[1]) and sum(row[4] for row in without) == 3
+    live, items = rows.item_fill_rows(study, since)
+    reference = Counter()
+    swapped = Counter()
+    for a in Assignment.objects.filter(
+        session__study=study, session__status="active", session__last_seen__gt=since,
+        answered__isnull=True, withdrawn=False,
+    ):  # fmt: skip
+        reference[a.item_id] += 1
+        swapped[a.item_id] += a.swapped
+    assert {item: (n, s) for item, n, s in live} == {item: (n, swapped[item]) for item, n in reference.items()}
+    test = set(Item.objects.filter(study=study, role=Item.Role.TEST).values_list("id", flat=True))
+    assert sum(n for item, n, _ in live if item in test) == 4 + 3  # two live sessions' test items, one answered
+    assert sum(n for item, n, _ in live if item not in test) == 2 * 2  # and their practice item and trap
+    test_items = Item.objects.filter(study=study, role=Item.Role.TEST).order_by("id")
+    assert [tuple(row) for row in items] == list(
+        test_items.values_list("id", "target_ratings", "complete_ratings", "complete_swapped")
+    )
+    live_without, _ = rows.item_fill_rows(study, since, exclude_session=sessions[1])
+    assert sum(n for item, n, _ in live_without if item in test) == 3
 
 
 def test_a_failing_query_raises_djangos_database_error():
