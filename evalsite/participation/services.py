@@ -1,7 +1,9 @@
 """Writes for participation: start or resume a session, serve the next item, record a response,
 complete, log playback events. Each raises an ``ApiError`` before writing anything when the
-request is not acceptable, so nothing is recorded on any error, and each runs in one transaction,
-except serving the next item to a live session: that writes at most two independent values.
+request is not acceptable, so nothing is recorded on any error. Each runs in one transaction,
+except two that write independent values: serving the next item to a live session (its first
+showing, the session's ``last_seen``), and recording an answer from one (the answer with the next
+item's first showing, all or nothing, then ``last_seen``).
 """
 
 from __future__ import annotations

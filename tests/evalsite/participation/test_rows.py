@@ -335,28 +335,58 @@ def test_record_answer_leaves_a_withdrawn_assignment_and_counts_only_when_told(s
     assert Assignment.objects.get(pk=rated.pk).served is None  # served nothing it was not told to
 
 
-@pytest.mark.skipif(connection.vendor != "postgresql", reason="concurrent writers need PostgreSQL's row locks")
-@pytest.mark.django_db(transaction=True)
-def test_copies_of_one_answer_sent_at_once_are_stored_once(study):
-    """The answer is written without a lock taken first: of simultaneous copies, one is stored
-    and every other is told it was answered already, on every try."""
+def _at_once(call, copies: int) -> list:
+    """``call()`` from ``copies`` threads released together, each on its own connection."""
     from concurrent.futures import ThreadPoolExecutor
     from threading import Barrier
 
     from django.db import connections
 
+    barrier = Barrier(copies)
+
+    def run(_):
+        try:
+            barrier.wait()
+            return call()
+        finally:
+            connections.close_all()
+
+    with ThreadPoolExecutor(copies) as pool:
+        return list(pool.map(run, range(copies)))
+
+
+@pytest.mark.skipif(connection.vendor != "postgresql", reason="concurrent writers need PostgreSQL's row locks")
+@pytest.mark.django_db(transaction=True)
+def test_copies_of_one_session_start_at_once_make_one_session(study):
+    """Of copies of one start sent together (a double click, a repeated request) one starts the
+    session and the others, queued behind it for the study's lock, resume it."""
+    for participant in ("p1", "p2", "p3"):
+        starts = _at_once(
+            lambda participant=participant: services.session_start(
+                study=study, participant_id=participant, consent=True, now=T0
+            ),
+            copies=4,
+        )
+        assert sorted(start.resumed for start in starts) == [False, True, True, True]
+        assert len({start.session.pk for start in starts}) == 1
+        session = Session.objects.get(study=study, participant_id=participant)
+        assert session.assignments.count() == len(rows.assignments(starts[0].session))
+
+
+@pytest.mark.skipif(connection.vendor != "postgresql", reason="concurrent writers need PostgreSQL's row locks")
+@pytest.mark.django_db(transaction=True)
+def test_copies_of_one_answer_sent_at_once_are_stored_once(study):
+    """The answer is written without a lock taken first: of simultaneous copies, one is stored
+    and every other is told it was answered already, on every try."""
     from evalsite.core.errors import Conflict
 
     copies, tries = 4, 4  # (the study has places for four sessions)
-    sessions = _started(study, tries)
     outcomes = []
-    for session in sessions:
+    for session in _started(study, tries):
         shown = services.current_assignment(session, now=T0)
-        barrier = Barrier(copies)
 
-        def answer(session=session, shown=shown, barrier=barrier):
+        def answer(session=session, shown=shown):
             try:
-                barrier.wait()
                 services.response_record(
                     session=session, item=shown.item_id, answer="left", response_ms=900,
                     played={"left": 9.0, "right": 9.0}, now=T0 + dt.timedelta(seconds=30),
@@ -364,11 +394,8 @@ def test_copies_of_one_answer_sent_at_once_are_stored_once(study):
                 return "stored"
             except Conflict as conflict:
                 return conflict.code
-            finally:
-                connections.close_all()
 
-        with ThreadPoolExecutor(copies) as pool:
-            outcomes.append(Counter(pool.map(lambda _: answer(), range(copies))))
+        outcomes.append(Counter(_at_once(answer, copies)))
         assert Response.objects.filter(assignment__session=session, assignment__item_id=shown.item_id).count() == 1
     assert all(outcome == Counter(stored=1, already_answered=copies - 1) for outcome in outcomes), outcomes
     # The practice item is every session's first: its counter is never touched.
