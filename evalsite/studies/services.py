@@ -80,20 +80,7 @@ def stimulus_create(
     )
     name = f"stimuli/{stimulus.public_id}{suffix}"
     target = Path(settings.MEDIA_ROOT) / name
-    target.parent.mkdir(parents=True, exist_ok=True)
-    # Copy to a temporary name and rename, so a full disk never leaves a truncated stimulus.
-    with (
-        open(path, "rb") as source,
-        tempfile.NamedTemporaryFile(dir=target.parent, prefix=".incoming.", delete=False) as staged,
-    ):
-        try:
-            shutil.copyfileobj(source, staged)
-            staged.flush()
-            os.fsync(staged.fileno())
-        except OSError as error:
-            Path(staged.name).unlink(missing_ok=True)
-            raise OSError(error.errno, f"cannot store {path.name} in {target.parent}: {error.strerror}") from None
-    Path(staged.name).replace(target)
+    _copy_whole(path, target)
     stimulus.file.name = name
     try:
         stimulus.save()
@@ -101,6 +88,27 @@ def stimulus_create(
         target.unlink(missing_ok=True)
         raise
     return stimulus
+
+
+def _copy_whole(path: Path, target: Path) -> None:
+    """Copy ``path`` to ``target`` through a temporary name and a rename, so a full disk never
+    leaves a truncated stimulus. Raises ``OSError`` naming the file and the directory (a full
+    disk, a read-only or missing media directory), having left nothing behind."""
+    staged = None
+    try:
+        target.parent.mkdir(parents=True, exist_ok=True)
+        with (
+            open(path, "rb") as source,
+            tempfile.NamedTemporaryFile(dir=target.parent, prefix=".incoming.", delete=False) as staged,
+        ):
+            shutil.copyfileobj(source, staged)
+            staged.flush()
+            os.fsync(staged.fileno())
+        Path(staged.name).replace(target)
+    except OSError as error:
+        if staged is not None:
+            Path(staged.name).unlink(missing_ok=True)
+        raise OSError(error.errno, f"cannot store {path.name} in {target.parent}: {error.strerror}") from None
 
 
 @transaction.atomic

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import cv2
 import numpy as np
 import pytest
@@ -123,3 +125,52 @@ def test_a_full_disk_is_a_clear_error_and_leaves_nothing(tmp_path, media_root, c
         stimuli_import(rows=rows)
     assert Stimulus.objects.count() == 0
     assert list((media_root / "stimuli").iterdir()) == []  # neither the first file nor a partial second
+
+
+@pytest.fixture
+def mounted_stimuli(media_root):
+    """A real file system of its own at MEDIA_ROOT/stimuli (a small tmpfs), for full-disk and
+    read-only tests; ``mount(size=..., read_only=...)`` (re)mounts it. Needs mount privileges."""
+    import subprocess
+
+    where = media_root / "stimuli"
+    where.mkdir(parents=True)
+    mounted = []
+
+    def mount(size: int, read_only: bool = False) -> Path:
+        options = f"size={size}" + (",ro" if read_only else "")
+        command = ["mount", "-t", "tmpfs", "-o", options, "tmpfs", str(where)]
+        if mounted:
+            command = ["mount", "-o", f"remount,{options}", str(where)]
+        done = subprocess.run(command, capture_output=True, text=True)
+        if done.returncode != 0:
+            pytest.skip(f"cannot mount a file system here: {done.stderr.strip()}")
+        mounted.append(where)
+        return where
+
+    yield mount
+    if mounted:
+        subprocess.run(["umount", "-l", str(where)], check=True)
+
+
+def test_a_read_only_media_directory_is_a_clear_error_and_leaves_nothing(tmp_path, clip_library, mounted_stimuli):
+    (tmp_path / "ok.mp4").write_bytes(clip_library.clip("av", 0.2).read_bytes())
+    rows = read_manifest(manifest(tmp_path, ["ok.mp4,sys,s1,Text.,happy,av"]))
+    stimuli = mounted_stimuli(size=1 << 20, read_only=True)  # a real read-only file system: root too is refused
+    with pytest.raises(OSError, match=r"cannot store ok\.mp4 in .*stimuli: Read-only file system"):
+        stimuli_import(rows=rows)
+    assert Stimulus.objects.count() == 0 and list(stimuli.iterdir()) == []
+
+
+def test_a_really_full_disk_is_a_clear_error_and_leaves_nothing(tmp_path, clip_library, mounted_stimuli):
+    clip = clip_library.clip("av", 0.2).read_bytes()
+    for name in ("ok.mp4", "ok2.mp4"):
+        (tmp_path / name).write_bytes(clip)
+    rows = read_manifest(manifest(tmp_path, ["ok.mp4,sys,s1,Text.,happy,av", "ok2.mp4,sys,s2,Text.,happy,av"]))
+    page = 4096
+    # Room for the first clip and part of the second: the second meets a full disk mid-copy.
+    stimuli = mounted_stimuli(size=(len(clip) * 3 // 2 // page + 1) * page)
+    with pytest.raises(OSError, match=r"cannot store ok2\.mp4 in .*stimuli: No space left on device"):
+        stimuli_import(rows=rows)
+    assert Stimulus.objects.count() == 0
+    assert list(stimuli.iterdir()) == []  # neither the first file nor a partial second
