@@ -160,6 +160,17 @@ def test_a_read_only_media_directory_is_a_clear_error_and_leaves_nothing(tmp_pat
     with pytest.raises(OSError, match=r"cannot store ok\.mp4 in .*stimuli: Read-only file system"):
         stimuli_import(rows=rows)
     assert Stimulus.objects.count() == 0 and list(stimuli.iterdir()) == []
+    # The command says so in one line and exits 2.
+    env = {
+        "DATABASE_URL": f"sqlite:///{tmp_path / 'db.sqlite3'}",
+        "DJANGO_MEDIA_ROOT": str(stimuli.parent),
+        "DJANGO_SECRET_KEY": "k" * 50,
+    }
+    assert manage("migrate", env=env).returncode == 0
+    refused = manage("import_stimuli", str(tmp_path / "manifest.csv"), env=env)
+    message = [line for line in refused.stderr.splitlines() if "nothing imported" in line]
+    assert refused.returncode == 2 and "Traceback" not in refused.stderr, refused.stderr
+    assert message == [f"CommandError: nothing imported: cannot store ok.mp4 in {stimuli}: Read-only file system"]
 
 
 def test_a_really_full_disk_is_a_clear_error_and_leaves_nothing(tmp_path, clip_library, mounted_stimuli):

@@ -32,5 +32,13 @@ class Command(BaseCommand):
             with tqdm(total=len(rows), desc="import", unit="file") as progress:
                 created = stimuli_import(rows=rows, face_px=face_height, progress=progress)
         except (ValueError, OSError) as error:
-            raise CommandError(f"nothing imported: {error}", returncode=2) from None
+            raise CommandError(f"nothing imported: {_reason(error)}", returncode=2) from None
         self.stdout.write(f"imported {len(created)} stimuli from {manifest}")
+
+
+def _reason(error: Exception) -> str:
+    """The error's message; an ``OSError`` the import raised itself names its file in the message
+    already, without Python's ``[Errno N]`` in front."""
+    if isinstance(error, OSError) and error.strerror and error.filename is None:
+        return error.strerror
+    return str(error)
