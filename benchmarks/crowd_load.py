@@ -9,18 +9,21 @@
 Starts its own database (PostgreSQL from scripts/ensure-postgres, or an SQLite file under var/bench),
 a study of 0-second-minimum clips (so that must-watch does not throttle the bots), and gunicorn on a
 free port; then runs N participants as asyncio tasks over keep-alive HTTP/1.1 connections: start a
-session, then next, then responses until done (each 201 carries the next item, as the page
-uses it), then complete; each finished participant is replaced
-by a new one until the time is up. Afterwards it checks, in the database, that every response that
-got a 201 is stored exactly once, that no response exists that did not get a 201, and that no item
-has more complete ratings than its target. With --kill-server-at T it sends SIGKILL to gunicorn
-(master and workers) at T seconds and starts it again; with --restart-database-at T it restarts
-PostgreSQL. With --think T each bot spends 0.5-1.5 T seconds on an item before answering, as a
-rater watching a clip does; without it they answer at once (the stress test). --ramp R spreads
-the first arrivals evenly over R seconds (with --think, by default one session's length, 10 T:
-a study's crowd is then at every point of its sessions, as in a running study, rather than
-starting and finishing all at once); the figures after the ramp are reported on their own. Bots whose request failed retry it (the API is idempotent where it
-must be: a second answer is a 409, a second session start resumes).
+session, then next, then responses until done (each 201 carries the next item, as the page uses
+it), then complete; each finished participant is replaced by a new one until the time is up.
+Afterwards it checks, in the database, that every response that got a 201 is stored exactly once,
+that no response exists that did not get a 201, and that no item has more complete ratings than
+its target.
+
+With --kill-server-at T it sends SIGKILL to gunicorn (master and workers) at T seconds and starts
+it again; with --restart-database-at T it restarts PostgreSQL. With --think T each bot spends
+0.5-1.5 T seconds on an item before answering, as a rater watching a clip does; without it they
+answer at once (the stress test). --ramp R spreads the first arrivals evenly over R seconds (with
+--think, by default one session's length, 10 T: the crowd is then at every point of its sessions,
+as in a running study, rather than starting and finishing all at once); the figures after the
+ramp are reported on their own, and --timeline S prints them for every S seconds. Bots whose
+request failed retry it (the API is idempotent where it must be: a second answer is a 409, a
+second session start resumes).
 """
 
 from __future__ import annotations
@@ -328,16 +331,18 @@ print(json.dumps({{"rows": rows, "over_target": over}}))
     }
 
 
+def _latencies(stats: Stats, kind: str, begin: float, end: float = float("inf")) -> list[float]:
+    """The latencies of the ``kind`` requests begun in [begin, end) (perf_counter seconds)."""
+    return [v for t, v in zip(stats.when[kind], stats.latency[kind], strict=True) if begin <= t < end]
+
+
 def timeline(stats: Stats, elapsed: float, window: float = 5.0) -> list[str]:
     """Per ``window`` seconds of the run: answers and session starts begun, and the p95 of next
     and responses."""
     lines = []
     for low in range(0, int(elapsed // window) + 1):
         begin, end = stats.start + low * window, stats.start + (low + 1) * window
-        chosen = {
-            kind: [v for t, v in zip(stats.when[kind], stats.latency[kind], strict=True) if begin <= t < end]
-            for kind in ("sessions", "next", "responses")
-        }
+        chosen = {kind: _latencies(stats, kind, begin, end) for kind in ("sessions", "next", "responses")}
         if chosen["responses"]:
             lines.append(
                 f"  {low * window:5.1f}-{(low + 1) * window:<5.1f}s  {len(chosen['responses']) / window:5.0f} answers/s  "
@@ -348,12 +353,9 @@ def timeline(stats: Stats, elapsed: float, window: float = 5.0) -> list[str]:
 
 
 def steady(stats: Stats, ramp: float, elapsed: float) -> str:
-    """Answers/s and the p95 of next and responses from the end of the ramp to the end of the run."""
-    since = stats.start + ramp
-    chosen = {
-        kind: [v for t, v in zip(stats.when[kind], stats.latency[kind], strict=True) if t >= since]
-        for kind in ("next", "responses")
-    }
+    """Answers/s (``responses`` requests begun; the errors line tells whether any was refused) and
+    the latencies of next and responses from the end of the ramp to the end of the run."""
+    chosen = {kind: _latencies(stats, kind, stats.start + ramp) for kind in ("next", "responses")}
     rate = len(chosen["responses"]) / max(elapsed - ramp, 1e-9)
     return (
         f"  after the {ramp:g} s ramp: {rate:.0f} answers/s; p50/p95/p99 next "
@@ -397,7 +399,9 @@ def main() -> None:
         help="seconds a participant spends on an item before answering (0: answer at once, the stress test)",
     )
     args = parser.parse_args()
-    from machine import describe
+    from machine import describe, speed_note
+
+    speed = speed_note()  # before the run: the load would slow it
 
     ramp = args.think * ITEMS_PER_PARTICIPANT if args.ramp is None else args.ramp
     connections = balanced_connections(args.participants, args.workers)
@@ -439,7 +443,7 @@ def main() -> None:
         server["process"].wait()
     check = verify(url, slug, stats.accepted)
     print(
-        f"date: {dt.date.today()}  machine: {describe()}  database: {args.database}  gunicorn: {args.workers} gthread workers x {args.threads} threads, at most {connections} connections each"
+        f"date: {dt.date.today()}  machine: {describe()} ({speed})  database: {args.database}  gunicorn: {args.workers} gthread workers x {args.threads} threads, at most {connections} connections each"
     )
     print(
         f"{args.participants} concurrent participants (think time {args.think:g} s) for {elapsed:.1f} s: {len(stats.accepted)} responses accepted ({len(stats.accepted) / elapsed:.0f}/s), {stats.completed} sessions completed"

@@ -73,3 +73,42 @@ def reference_seconds(repeats: int = 3) -> float:
             total += i
         best = min(best, time.perf_counter() - start)
     return best
+
+
+def _loop_seconds(repeats: int = 3) -> float:
+    """Best time of a fixed interpreted loop (no BLAS, whose threads would fight each other when
+    several of these run at once)."""
+    import time
+
+    best = float("inf")
+    for _ in range(repeats):
+        start = time.perf_counter()
+        total = 0
+        for i in range(2_000_000):
+            total += i
+        best = min(best, time.perf_counter() - start)
+    return best
+
+
+def parallel_reference_seconds(repeats: int = 3) -> tuple[float, float]:
+    """The interpreted loop alone, and on every core at once (the slowest core's time).
+
+    The single-core figure can stay the same while a neighbour on the host takes one of the
+    cores: a benchmark that uses both (the crowd runs) then slows by a third with no change of its
+    own. The second figure tells that apart.
+    """
+    from concurrent.futures import ProcessPoolExecutor
+
+    cores = os.cpu_count() or 1
+    alone = _loop_seconds(repeats)
+    with ProcessPoolExecutor(cores) as pool:
+        return alone, max(pool.map(_loop_seconds, [repeats] * cores))
+
+
+def speed_note() -> str:
+    """The reference timings, for a benchmark's header line."""
+    alone, together = parallel_reference_seconds()
+    return (
+        f"reference workload {reference_seconds():.3f} s; loop {alone:.3f} s alone, "
+        f"{together:.3f} s on every core at once"
+    )

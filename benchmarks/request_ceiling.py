@@ -60,7 +60,9 @@ def main() -> None:
     parser.add_argument("--workers", type=int, default=3)
     parser.add_argument("--threads", type=int, default=2)
     args = parser.parse_args()
-    from machine import describe
+    from machine import describe, speed_note
+
+    speed = speed_note()  # before the run: the load would slow it
 
     url = database_url(args.database)
     migrate(url)
@@ -72,7 +74,7 @@ def main() -> None:
         os.killpg(server.pid, signal.SIGTERM)
         server.wait(timeout=30)
     print(
-        f"date: {dt.date.today()}  machine: {describe()}  database: {args.database}  gunicorn: {args.workers} workers x {args.threads} threads"
+        f"date: {dt.date.today()}  machine: {describe()} ({speed})  database: {args.database}  gunicorn: {args.workers} workers x {args.threads} threads"
     )
     print(
         f"GET /healthz from {args.connections} connections for {args.seconds:g} s: {count / args.seconds:.0f} "
