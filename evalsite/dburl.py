@@ -54,7 +54,8 @@ def parse_database_url(url: str) -> dict:
         else:
             raise ValueError(f"DATABASE_URL has prepare_threshold={threshold!r}: use a whole number or none")
         config = {
-            "ENGINE": "django.db.backends.postgresql",
+            # Django's back end with a health check that needs no round trip (its module says why).
+            "ENGINE": "evalsite.core.postgresql",
             "NAME": unquote(parts.path.lstrip("/")),
             "USER": unquote(parts.username or ""),
             "PASSWORD": unquote(parts.password or ""),

@@ -75,7 +75,7 @@ def test_bad_boolean_names_the_variable(tmp_path):
         (
             "postgres://vtts:s%40cret@db.internal:6543/studies",
             {
-                "ENGINE": "django.db.backends.postgresql",
+                "ENGINE": "evalsite.core.postgresql",
                 "NAME": "studies",
                 "USER": "vtts",
                 "PASSWORD": "s@cret",
@@ -85,7 +85,7 @@ def test_bad_boolean_names_the_variable(tmp_path):
         ),
         (
             "postgresql://localhost/evalsite",
-            {"ENGINE": "django.db.backends.postgresql", "NAME": "evalsite", "HOST": "localhost", "PORT": ""},
+            {"ENGINE": "evalsite.core.postgresql", "NAME": "evalsite", "HOST": "localhost", "PORT": ""},
         ),
         (
             "postgres:///evalsite?host=/run/postgresql",
