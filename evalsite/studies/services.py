@@ -95,20 +95,18 @@ def _copy_whole(path: Path, target: Path) -> None:
     leaves a truncated stimulus. Raises ``OSError`` naming the file and the directory (a full
     disk, a read-only or missing media directory), having left nothing behind."""
     staged = None
-    try:
-        target.parent.mkdir(parents=True, exist_ok=True)
-        with (
-            open(path, "rb") as source,
-            tempfile.NamedTemporaryFile(dir=target.parent, prefix=".incoming.", delete=False) as staged,
-        ):
-            shutil.copyfileobj(source, staged)
-            staged.flush()
-            os.fsync(staged.fileno())
-        Path(staged.name).replace(target)
-    except OSError as error:
-        if staged is not None:
-            Path(staged.name).unlink(missing_ok=True)
-        raise OSError(error.errno, f"cannot store {path.name} in {target.parent}: {error.strerror}") from None
+    with open(path, "rb") as source:  # (a source that cannot be read is its own error)
+        try:
+            target.parent.mkdir(parents=True, exist_ok=True)
+            with tempfile.NamedTemporaryFile(dir=target.parent, prefix=".incoming.", delete=False) as staged:
+                shutil.copyfileobj(source, staged)
+                staged.flush()
+                os.fsync(staged.fileno())
+            Path(staged.name).replace(target)
+        except OSError as error:
+            if staged is not None:
+                Path(staged.name).unlink(missing_ok=True)
+            raise OSError(error.errno, f"cannot store {path.name} in {target.parent}: {error.strerror}") from None
 
 
 @transaction.atomic
