@@ -57,6 +57,11 @@ def _table(model: type[Model]) -> str:
     return connection.ops.quote_name(model._meta.db_table)
 
 
+def _inserted_fields(model: type[Model]) -> list:
+    """The fields an INSERT gives values for: all but the generated primary key."""
+    return [field for field in model._meta.concrete_fields if not field.primary_key]
+
+
 def _db():
     """The default connection itself: each use of Django's ``connection`` proxy is a look-up in
     a context-local store, and building rows used it thousands of times a second."""
@@ -281,7 +286,7 @@ def _column(model: type[Model], name: str) -> str:
 def _record_statement(vendor: str) -> tuple[str, list]:
     """One statement for all of an answer's writes (PostgreSQL; see :func:`record_answer`)."""
     quote = connection.ops.quote_name
-    fields = [field for field in Response._meta.concrete_fields if not field.primary_key]
+    fields = _inserted_fields(Response)
     columns = ", ".join(quote(field.column) for field in fields)
     # Typed: in INSERT ... SELECT a NULL or a string parameter would otherwise be taken as text.
     values = ", ".join(f"%s::{field.db_type(connection)}" for field in fields)
@@ -414,7 +419,7 @@ def save_fields(instance: Model, *names: str) -> None:
 @functools.cache
 def _insert_statement(vendor: str, model: type[Model]) -> tuple[str, list]:
     quote = connection.ops.quote_name
-    fields = [field for field in model._meta.concrete_fields if not field.primary_key]
+    fields = _inserted_fields(model)
     columns = ", ".join(quote(field.column) for field in fields)
     marks = ", ".join(["%s"] * len(fields))
     pk = quote(model._meta.pk.column)
@@ -433,7 +438,7 @@ def insert(instance: Model) -> None:
 @functools.cache
 def _insert_many_statement(vendor: str, model: type[Model], count: int) -> tuple[str, list]:
     quote = connection.ops.quote_name
-    fields = [field for field in model._meta.concrete_fields if not field.primary_key]
+    fields = _inserted_fields(model)
     columns = ", ".join(quote(field.column) for field in fields)
     row = "(" + ", ".join(["%s"] * len(fields)) + ")"
     return f"INSERT INTO {_table(model)} ({columns}) VALUES {', '.join([row] * count)}", fields
