@@ -1,4 +1,5 @@
-"""Run manage.py in a child process with its own environment (settings are read at start-up)."""
+"""Test helpers: manage.py in a child process with its own environment (settings are read at
+start-up), and a second database connection."""
 
 from __future__ import annotations
 
@@ -29,3 +30,14 @@ def manage(*args: str, env: dict[str, str], timeout: float = 120) -> subprocess.
         text=True,
         timeout=timeout,
     )
+
+
+def second_connection():
+    """A psycopg connection of its own (autocommit) to the test database Django is using: to see
+    committed rows, locks and backends as another client does. PostgreSQL only."""
+    import psycopg
+    from django.db import connection
+
+    params = connection.get_connection_params()
+    keys = ("dbname", "user", "password", "host", "port")
+    return psycopg.connect(**{k: params[k] for k in keys if params.get(k)}, autocommit=True)

@@ -6,9 +6,10 @@ from __future__ import annotations
 import select
 import time
 
-import psycopg
 import pytest
 from django.db import DEFAULT_DB_ALIAS, connection, connections
+
+from tests.evalsite.helpers import second_connection
 
 pytestmark = [
     pytest.mark.skipif(connection.vendor != "postgresql", reason="the PostgreSQL back end's"),
@@ -18,9 +19,7 @@ pytestmark = [
 
 @pytest.fixture
 def other():
-    params = connection.get_connection_params()
-    keys = ("dbname", "user", "password", "host", "port")
-    with psycopg.connect(**{k: params[k] for k in keys if params.get(k)}, autocommit=True) as other:
+    with second_connection() as other:
         yield other
 
 

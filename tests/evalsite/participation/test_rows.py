@@ -15,6 +15,7 @@ from evalsite.participation.assignment import live_since
 from evalsite.participation.models import Assignment, Response, Session
 from evalsite.studies.models import Item, Study
 from tests.evalsite.factories import add_stimuli, add_trap, create_study
+from tests.evalsite.helpers import second_connection
 
 pytestmark = pytest.mark.django_db
 T0 = dt.datetime(2026, 12, 1, 9, 0, 0, 250_000, tzinfo=dt.UTC)
@@ -253,9 +254,7 @@ def test_session_of_finds_the_participants_session_only(study):
 @pytest.mark.skipif(connection.vendor != "postgresql", reason="row locks are PostgreSQL's")
 @pytest.mark.django_db(transaction=True)  # committed rows: another connection must see them
 def test_lock_study_holds_an_exclusive_row_lock_on_postgresql(study):
-    params = connection.get_connection_params()
-    keys = ("dbname", "user", "password", "host", "port")
-    with psycopg.connect(**{k: params[k] for k in keys if params.get(k)}, autocommit=True) as other:
+    with second_connection() as other:
         share = "SELECT 1 FROM studies_study WHERE id = %s FOR SHARE NOWAIT"
         other.execute(share, [study.pk])  # nobody holds it yet
         with transaction.atomic():
