@@ -1,8 +1,8 @@
 """Django's PostgreSQL back end, with a connection health check that needs no round trip.
 
 With ``CONN_HEALTH_CHECKS`` Django asks every request's reused connection ``SELECT 1`` before
-its first query: one round trip of the four that an answer takes, 150 us of wall time and 85 us
-of the site's CPU on the benchmark machine, and the server's share (docs/reliability.md). An
+its first query: one round trip of the four that an answer takes, 130 us of wall time and 66 us
+of the site's CPU on the benchmark machine, and the server's share (benchmarks/health_check.py). An
 idle connection hears nothing from the server unless the
 server is going away: a restart or a terminated backend sends its ``FATAL`` and closes the
 socket, which then polls readable. So a connection whose socket has nothing to read is taken as
