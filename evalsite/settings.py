@@ -82,10 +82,15 @@ INSTALLED_APPS = [
     "django_tasks",
     "django_tasks_db",
     "evalsite.core",
+    "evalsite.tasks",
     "evalsite.studies",
     "evalsite.participation",
     "evalsite.analysis",
+    "evalsite.demo",
 ]
+
+# The task kinds studies can be of, one module each (docs/architecture.md: adding a kind).
+EVALSITE_TASK_KINDS = ["evalsite.tasks.preference", "evalsite.tasks.realism", "evalsite.tasks.emotion"]
 
 MIDDLEWARE = [
     "django.middleware.security.SecurityMiddleware",

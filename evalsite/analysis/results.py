@@ -12,11 +12,10 @@ import numpy as np
 from django.conf import settings
 from django.utils import timezone
 
-from evalsite.analysis.analyses import ANALYSES
 from evalsite.analysis.table import Filters, load_table
 from evalsite.participation.models import Response
-from evalsite.studies.kinds import kind_of
 from evalsite.studies.models import Study
+from evalsite.tasks import kind_of
 
 FORMAT_VERSION = 1
 DEFAULT_FILTERS = Filters()
@@ -27,7 +26,7 @@ def results_build(
 ) -> dict:
     """The analysis of ``study`` as a JSON-ready dict (docs/results-format.md)."""
     table = load_table(study, filters)
-    analysis = ANALYSES[study.kind].analyse(table, ci_method=ci_method, rng=np.random.default_rng(seed))
+    analysis = kind_of(study).analyse(table, ci_method=ci_method, rng=np.random.default_rng(seed))
     return {
         "format_version": FORMAT_VERSION,
         "study": {"slug": study.slug, "title": study.title, "kind": study.kind},
@@ -54,7 +53,7 @@ def _csv_text(rows: list[dict], preamble: dict) -> str:
 
 def results_csv(result: dict) -> str:
     kind = result["study"]["kind"]
-    rows = ANALYSES[kind].csv_rows(result[kind])
+    rows = kind_of(kind).csv_rows(result[kind])
     return _csv_text(
         rows, {"study": result["study"]["slug"], "filters": result["filters"], "options": result["options"]}
     )

@@ -12,8 +12,8 @@ import numpy as np
 from django.db import connection
 
 from evalsite.participation.models import Assignment, Response, Session
-from evalsite.studies.kinds import kind_of
 from evalsite.studies.models import Item, Study
+from evalsite.tasks import kind_of
 
 
 @dataclass(frozen=True)

@@ -14,10 +14,11 @@ from django.views.decorators.http import require_safe
 
 from evalsite.analysis import design, figures
 from evalsite.analysis.results import responses_csv, responses_json, results_build, results_csv
-from evalsite.analysis.stats import CI_METHODS
 from evalsite.analysis.table import Filters
 from evalsite.core.errors import BadRequest, Forbidden
+from evalsite.stats.inference import CI_METHODS
 from evalsite.studies.models import Study
+from evalsite.tasks import kind_of
 
 
 def staff_only(view):
@@ -55,6 +56,7 @@ def _result(request, slug: str) -> tuple[Study, dict]:
 @staff_only
 def results_page(request, slug: str):
     study, result = _result(request, slug)
+    kind = kind_of(study)
     query = request.GET.urlencode()
     return render(
         request,
@@ -63,6 +65,8 @@ def results_page(request, slug: str):
             **admin.site.each_context(request),
             "is_nav_sidebar_enabled": False,
             "study": study,
+            "kind": kind,
+            "kind_template": kind.results_page_template,
             "result": result,
             "kind_result": result[study.kind],
             "figures": figures.figure_names(result),
@@ -70,34 +74,9 @@ def results_page(request, slug: str):
             "result_json": json.dumps(result, indent=1),
             "include_failed": result["filters"]["failed_attention"] == "included",
             "ci": result["options"]["ci_method"],
-            "confusion": _confusion_rows(result) if study.kind == "emotion" else [],
+            **kind.results_context(result[study.kind]),
         },
     )
-
-
-def _confusion_rows(result: dict) -> list[dict]:
-    """The confusion matrices laid out for the template: a row per true emotion."""
-    out = []
-    for name, c in result["emotion"]["conditions"].items():
-        rows = [
-            {
-                "label": truth,
-                "cells": [
-                    {
-                        "count": c["counts"][i][j],
-                        "rate": c["rates"][i][j],
-                        "low": c["ci_low"][i][j],
-                        "high": c["ci_high"][i][j],
-                        "diagonal": i == j,
-                    }
-                    for j in range(len(c["labels"]))
-                ],
-                "per_emotion": c["per_emotion"][truth],
-            }
-            for i, truth in enumerate(c["labels"])
-        ]
-        out.append({"condition": name, "labels": c["labels"], "rows": rows, "summary": c})
-    return out
 
 
 @staff_only
@@ -136,34 +115,8 @@ def figure(request, slug: str, name: str, fmt: str):
     return HttpResponse(data, content_type="image/png" if fmt == "png" else "image/svg+xml")
 
 
-POWER_DEFAULTS = {
-    "split": "0.6",
-    "tie_share": "0.2",
-    "difference": "0.3",
-    "sd": "1.0",
-    "rate": "0.7",
-    "half_width": "0.05",
-    "alpha": "0.05",
-    "power": "0.8",
-}
-
-
-def _power(study, form: dict) -> tuple[dict | None, str]:
-    values = {k: float(v) for k, v in form.items()}
-    if study.kind == "preference":
-        result = design.preference_votes_needed(
-            values["split"], tie_share=values["tie_share"], alpha=values["alpha"], power=values["power"]
-        )
-        note = "Votes per pair of systems, exact two-sided binomial test of the decisive votes."
-    elif study.kind == "realism":
-        result = design.realism_raters_needed(
-            values["difference"], values["sd"], alpha=values["alpha"], power=values["power"]
-        )
-        note = "Ratings per system, two-sided t test between two systems."
-    else:
-        result = design.recognition_ratings_needed(values["rate"], values["half_width"], alpha=values["alpha"])
-        note = "Ratings per condition for a Wilson interval of the recognition rate no wider than that."
-    return result, note
+def _power(kind, form: dict) -> tuple[dict | None, str]:
+    return kind.power({name: float(value) for name, value in form.items()})
 
 
 @never_cache
@@ -172,7 +125,8 @@ def design_page(request, slug: str):
     if not (request.user.is_authenticated and request.user.is_active and request.user.is_staff):
         return redirect_to_login(request.get_full_path(), login_url="/admin/login/")
     study = get_object_or_404(Study, slug=slug)
-    behaviour = json.dumps(design.DEFAULT_BEHAVIOUR[study.kind])
+    kind = kind_of(study)
+    behaviour = json.dumps(kind.default_behaviour)
     raters, dry_run_error = "40", ""
     if request.method == "POST":
         behaviour, raters = request.POST.get("behaviour", ""), request.POST.get("raters", "")
@@ -187,11 +141,11 @@ def design_page(request, slug: str):
             dry_run_error = f"Dry run not started: {error}"
     elif request.method != "GET":
         return HttpResponse(status=405)
-    form = {k: request.GET.get(k, v) for k, v in POWER_DEFAULTS.items()}
+    form = {field.name: request.GET.get(field.name, field.default) for field in kind.power_inputs}
     power = power_note = power_error = None
-    if any(k in request.GET for k in POWER_DEFAULTS):
+    if any(name in request.GET for name in form):
         try:
-            power, power_note = _power(study, form)
+            power, power_note = _power(kind, form)
         except ValueError as error:
             power_error = str(error)
     n_items = study.items.filter(role="test").count()
@@ -202,7 +156,8 @@ def design_page(request, slug: str):
             **admin.site.each_context(request),
             "is_nav_sidebar_enabled": False,
             "study": study,
-            "form": form,
+            "kind": kind,
+            "power_fields": [{"name": f.name, "label": f.label, "value": form[f.name]} for f in kind.power_inputs],
             "power": power,
             "power_note": power_note,
             "power_error": power_error,

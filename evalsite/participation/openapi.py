@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from evalsite.studies.kinds import KINDS
+from evalsite.tasks import KINDS
 
 ERROR = {
     "type": "object",
@@ -14,52 +14,63 @@ PROGRESS = {
     "required": ["done", "total"],
     "properties": {"done": {"type": "integer", "minimum": 0}, "total": {"type": "integer", "minimum": 0}},
 }
-STIMULUS = {
-    "type": "object",
-    "required": ["slot", "url", "media", "duration"],
-    "properties": {
-        "slot": {"enum": ["left", "right", "main"]},
-        "url": {"type": "string"},
-        "media": {"enum": ["video", "audio"]},
-        "duration": {"type": "number"},
-    },
-}
-ITEM = {
-    "type": "object",
-    "required": ["id", "task", "stimuli", "choices"],
-    "properties": {
-        "id": {"type": "integer"},
-        "task": {"enum": list(KINDS)},
-        "practice": {"type": "boolean"},
-        "prompt": {"type": "string"},
-        "stimuli": {"type": "array", "items": STIMULUS},
-        "choices": {
-            "type": "array",
-            "items": {
-                "type": "object",
-                "properties": {"value": {"type": "string"}, "label": {"type": "string"}, "key": {"type": "string"}},
+
+
+def _stimulus() -> dict:
+    return {
+        "type": "object",
+        "required": ["slot", "url", "media", "duration"],
+        "properties": {
+            "slot": {"enum": list(dict.fromkeys(slot for kind in KINDS.values() for slot in kind.slots))},
+            "url": {"type": "string"},
+            "media": {"enum": ["video", "audio"]},
+            "duration": {"type": "number"},
+        },
+    }
+
+
+def _item() -> dict:
+    return {
+        "type": "object",
+        "required": ["id", "task", "stimuli", "choices"],
+        "properties": {
+            "id": {"type": "integer"},
+            "task": {"enum": list(KINDS)},
+            "practice": {"type": "boolean"},
+            "prompt": {"type": "string"},
+            "stimuli": {"type": "array", "items": _stimulus()},
+            "choices": {
+                "type": "array",
+                "items": {
+                    "type": "object",
+                    "properties": {"value": {"type": "string"}, "label": {"type": "string"}, "key": {"type": "string"}},
+                },
+            },
+            "allow_replay": {"type": "boolean"},
+        },
+    }
+
+
+def _shown() -> dict:
+    return {
+        "type": "object",
+        "required": ["item", "complete", "progress"],
+        "properties": {
+            "item": {"oneOf": [_item(), {"type": "null"}]},
+            "complete": {"type": "boolean"},
+            "progress": PROGRESS,
+            "preload": {
+                "type": "array",
+                "items": {
+                    "type": "object",
+                    "required": ["url", "media"],
+                    "properties": {"url": {"type": "string"}, "media": {"enum": ["video", "audio"]}},
+                },
             },
         },
-        "allow_replay": {"type": "boolean"},
-    },
-}
-SHOWN = {
-    "type": "object",
-    "required": ["item", "complete", "progress"],
-    "properties": {
-        "item": {"oneOf": [ITEM, {"type": "null"}]},
-        "complete": {"type": "boolean"},
-        "progress": PROGRESS,
-        "preload": {
-            "type": "array",
-            "items": {
-                "type": "object",
-                "required": ["url", "media"],
-                "properties": {"url": {"type": "string"}, "media": {"enum": ["video", "audio"]}},
-            },
-        },
-    },
-}
+    }
+
+
 TOKEN = {"name": "token", "in": "path", "required": True, "schema": {"type": "string"}}
 
 
@@ -131,7 +142,7 @@ def openapi_document() -> dict:
                     "summary": "The item to show now",
                     "parameters": [TOKEN],
                     "responses": {
-                        "200": _json(SHOWN, "the current item, or null when all are answered"),
+                        "200": _json(_shown(), "the current item, or null when all are answered"),
                         **_errors(404, 405, 409),
                     },
                 }
@@ -161,7 +172,7 @@ def openapi_document() -> dict:
                                     "item": {"type": "integer"},
                                     "answer": {"type": "string"},
                                     "progress": PROGRESS,
-                                    "next": SHOWN,
+                                    "next": _shown(),
                                 },
                             },
                             "recorded; next is what GET next would now answer (the next item, served)",

@@ -9,8 +9,8 @@ from django.urls import reverse
 
 from evalsite.participation import rows
 from evalsite.participation.models import Assignment, Session
-from evalsite.studies.kinds import kind_of
 from evalsite.studies.models import Item
+from evalsite.tasks import kind_of
 
 
 def session_by_token(token: str) -> Session | None:

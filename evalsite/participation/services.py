@@ -21,8 +21,8 @@ from evalsite.core.errors import BadRequest, Conflict, NotFound
 from evalsite.participation import assignment as alloc
 from evalsite.participation import rows
 from evalsite.participation.models import Assignment, PlaybackEvent, Response, Session
-from evalsite.studies.kinds import kind_of
 from evalsite.studies.models import Item, Study
+from evalsite.tasks import kind_of
 
 # Browsers report playback to about a frame; a clip counts as watched within this much of its end.
 PLAY_TOLERANCE = 0.25

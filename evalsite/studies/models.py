@@ -9,6 +9,7 @@ import secrets
 
 from django.db import models
 
+from evalsite.tasks import kind_choices
 from synthesis import EMOTIONS
 
 EMOTION_CHOICES = [(name, name) for name in EMOTIONS]
@@ -103,18 +104,15 @@ class Stimulus(models.Model):
 class Study(models.Model):
     """A study of one task kind, with its settings, texts and completion codes."""
 
-    class Kind(models.TextChoices):
-        PREFERENCE = "preference", "side-by-side preference"
-        REALISM = "realism", "realism rating (1-5)"
-        EMOTION = "emotion", "emotion recognition"
-
     class Platform(models.TextChoices):
         PROLIFIC = "prolific", "Prolific"
         GENERIC = "generic", "other (link + completion code)"
 
     slug = models.SlugField(unique=True)
     title = models.CharField(max_length=200)
-    kind = models.CharField(max_length=20, choices=Kind.choices)
+    # The registered task kinds (evalsite/tasks), read when asked, so that a kind added by a module
+    # needs no migration.
+    kind = models.CharField(max_length=20, choices=kind_choices)
     is_open = models.BooleanField(default=True, help_text="Closed studies accept no new participants.")
     platform = models.CharField(max_length=20, choices=Platform.choices, default=Platform.PROLIFIC)
     ratings_per_item = models.PositiveIntegerField(default=10)

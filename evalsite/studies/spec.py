@@ -9,8 +9,8 @@ from __future__ import annotations
 import itertools
 from dataclasses import dataclass, field
 
-from evalsite.studies.kinds import KINDS
 from evalsite.studies.models import Item, Sentence, Stimulus, Study, System
+from evalsite.tasks import KINDS
 from synthesis import EMOTIONS
 
 DEFAULT_CONSENT = (
@@ -18,13 +18,6 @@ DEFAULT_CONSENT = (
     "and answer a question about each. It takes about ten minutes. We record your answers and how long "
     "you take, linked to your platform ID only. You may stop at any time."
 )
-DEFAULT_INSTRUCTIONS = {
-    "preference": "You will see two videos of a talking face saying the same sentence. Watch both, then "
-    "say which looks more natural, or that you have no preference.",
-    "realism": "You will see videos of a talking face. Rate how real each looks, from 1 (completely unreal) "
-    "to 5 (completely real).",
-    "emotion": "You will see and/or hear a speaker saying a sentence. Choose the emotion they express.",
-}
 KNOWN_KEYS = {
     "slug", "title", "kind", "systems", "pairs", "sentences", "emotions", "conditions", "ratings_per_item",
     "items_per_participant", "allow_replay", "reservation_timeout", "platform", "completion_url", "codes",
@@ -162,7 +155,7 @@ def plan_study(spec: dict) -> StudyPlan:
     catalogue = _Catalogue()
     kind = KINDS[kind_name]
     items: list[dict] = []
-    if len(kind.slots) == 2:  # paired kinds: one item per pair of systems
+    if kind.paired:  # one item per pair of systems
         pairs = spec.get("pairs") or [list(p) for p in itertools.combinations(systems, 2)]
         for pair in pairs:
             if not (isinstance(pair, list) and len(pair) == 2 and all(p in systems for p in pair)):
@@ -198,7 +191,7 @@ def plan_study(spec: dict) -> StudyPlan:
         "reservation_timeout": timeout,
         "max_attention_failures": max_failures,
         "consent_text": texts.get("consent") or DEFAULT_CONSENT,
-        "instructions": texts.get("instructions") or DEFAULT_INSTRUCTIONS[kind.name],
+        "instructions": texts.get("instructions") or kind.instructions,
         "completion_url": completion_url,
         "code_completed": codes["completed"],
         "code_failed_attention": codes["failed_attention"],
@@ -230,7 +223,7 @@ def _check_item(first, second, role, expected) -> dict:
 def _attention_items(spec: dict, kind, catalogue: _Catalogue, problems: list[str]) -> list[dict]:
     """The practice item, gold items (known answers) and trapping items (a card in the clip)."""
     out: list[dict] = []
-    paired = len(kind.slots) == 2
+    paired = kind.paired
 
     def stimuli(where: str, entry) -> tuple:
         if not isinstance(entry, dict):
@@ -239,7 +232,7 @@ def _attention_items(spec: dict, kind, catalogue: _Catalogue, problems: list[str
         ref = entry.get("first", entry if not paired else None)
         first = catalogue.find(problems, where, ref) if ref is not None else None
         if ref is None:
-            problems.append(f"{where}: give 'first' (and 'second' for preference)")
+            problems.append(f"{where}: give 'first'" + (" and 'second'" if paired else ""))
         second = catalogue.find(problems, where, entry.get("second")) if paired else None
         return first, second
 
@@ -257,9 +250,8 @@ def _attention_items(spec: dict, kind, catalogue: _Catalogue, problems: list[str
         first, second = stimuli(f"traps[{i}]", entry)
         if first is not None and first.role != Stimulus.Role.TRAP:
             problems.append(f"traps[{i}]: the first stimulus must be a trapping card (role 'trap')")
-        # A preference trap's card says "choose this video"; otherwise it names the answer.
-        expected = ["first"] if paired else [first.trap_answer] if first is not None else []
-        if first is not None and not paired and first.trap_answer not in kind.all_canonical_answers():
+        expected = kind.trap_expected(first.trap_answer) if first is not None else []
+        if expected is None:
             problems.append(
                 f"traps[{i}]: the card asks for {first.trap_answer!r}, not an answer of a {kind.name} study"
             )

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import pytest
 
-from evalsite.core.demo import demo_stimuli, demo_studies
+from evalsite.demo.build import demo_stimuli, demo_studies
 from evalsite.studies.models import Item, Stimulus
 from tests.e2e.participant import play_all, wait_for_new_item, wait_until_answerable
 

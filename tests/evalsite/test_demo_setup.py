@@ -86,7 +86,7 @@ def test_site_serves_admin_login_and_healthz_under_gunicorn(tmp_path, unused_tcp
 
 @pytest.mark.django_db
 def test_demo_build_is_idempotent(small_corpus, small_voice, media_root):
-    from evalsite.core.demo import demo_stimuli, demo_studies
+    from evalsite.demo.build import demo_stimuli, demo_studies
     from evalsite.studies.models import Stimulus, Study
 
     voices = dict.fromkeys(("base", "decomp", "regions", "full"), small_voice)

@@ -8,7 +8,9 @@ from scipy import stats as sps
 
 from evalsite.analysis import design
 from evalsite.analysis.results import results_build
+from evalsite.stats import power
 from evalsite.studies.models import Study
+from evalsite.tasks import kind_of
 from tests.evalsite.factories import bare_stimuli, create_study
 
 pytestmark = pytest.mark.django_db
@@ -18,31 +20,31 @@ def test_binomial_power_by_simulation(rng):
     n, p = 80, 0.65
     draws = rng.binomial(n, p, 4000)
     rejected = np.mean([sps.binomtest(int(k), n, 0.5).pvalue <= 0.05 for k in draws])
-    assert design.binomial_power(n, p) == pytest.approx(rejected, abs=0.025)
+    assert power.binomial_power(n, p) == pytest.approx(rejected, abs=0.025)
 
 
 def test_preference_votes_needed_reaches_the_power_from_there_on():
-    result = design.preference_votes_needed(0.6, tie_share=0.2)
+    result = power.preference_votes_needed(0.6, tie_share=0.2)
     n = result["decisive_votes"]
-    assert all(design.binomial_power(m, 0.6) >= 0.8 for m in range(n, n + 20))
-    assert design.binomial_power(n - 10, 0.6) < 0.8
+    assert all(power.binomial_power(m, 0.6) >= 0.8 for m in range(n, n + 20))
+    assert power.binomial_power(n - 10, 0.6) < 0.8
     # The normal approximation for one proportion, ((z_a sqrt(.25) + z_b sqrt(p q)) / (p - .5))^2 ~ 194,
     # is a little optimistic: the exact test is conservative, and its power zig-zags with n.
     approx = ((1.959964 * 0.5 + 0.841621 * np.sqrt(0.24)) / 0.1) ** 2
     assert approx < n < 1.12 * approx
     assert result["total_votes"] == int(np.ceil(n / 0.8))
     with pytest.raises(ValueError, match=r"split=0\.4"):
-        design.preference_votes_needed(0.4)
+        power.preference_votes_needed(0.4)
 
 
 def test_realism_raters_needed_matches_the_textbook_value():
     # d = 0.5 at alpha .05, power .8: 64 per group (Cohen 1988, Table 2.4.1).
-    assert design.realism_raters_needed(0.5, 1.0)["ratings_per_system"] == 64
+    assert power.realism_raters_needed(0.5, 1.0)["ratings_per_system"] == 64
 
 
 def test_recognition_ratings_needed_gives_that_width():
-    n = design.recognition_ratings_needed(0.7, 0.05)["ratings"]
-    from evalsite.analysis.stats import proportion_ci
+    n = power.recognition_ratings_needed(0.7, 0.05)["ratings"]
+    from evalsite.stats.inference import proportion_ci
 
     low, high = proportion_ci(0.7 * n, n)
     assert (high - low) / 2 <= 0.0501
@@ -103,6 +105,8 @@ def test_simulated_realism_answers_follow_the_stated_means():
     rng = np.random.default_rng(0)
     item = SimpleNamespace(expected=[], first=SimpleNamespace(system=SimpleNamespace(slug="original")))
     behaviour = {"means": {"original": 4.4}, "sd": 0.9}
-    answers = [int(design.simulated_answer("realism", behaviour, item, False, False, rng)) for _ in range(4000)]
+    answers = [
+        int(kind_of("realism").simulate(behaviour, item, swapped=False, careless=False, rng=rng)) for _ in range(4000)
+    ]
     clipped = np.clip(np.round(np.random.default_rng(1).normal(4.4, 0.9, 400_000)), 1, 5).mean()
     assert np.mean(answers) == pytest.approx(clipped, abs=0.05) and set(answers) <= {1, 2, 3, 4, 5}

@@ -10,7 +10,7 @@ import pytest
 import statsmodels.formula.api as smf
 from numpy.testing import assert_allclose
 
-from evalsite.analysis.mixed import fit_crossed
+from evalsite.stats.mixed import fit_crossed
 
 
 def ratings(rng, n_raters=40, n_sentences=6, keep=0.6):

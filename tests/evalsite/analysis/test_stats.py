@@ -11,7 +11,7 @@ from numpy.testing import assert_allclose
 from scipy import stats as sps
 from statsmodels.stats import inter_rater
 
-from evalsite.analysis import stats
+from evalsite.stats import inference as stats
 
 
 def test_binomial_p_by_hand():

@@ -10,8 +10,8 @@ from pathlib import Path
 from django.core.management.base import BaseCommand, CommandError
 
 from evalsite.analysis.results import responses_csv, responses_json, results_build, results_csv
-from evalsite.analysis.stats import CI_METHODS
 from evalsite.analysis.table import Filters
+from evalsite.stats.inference import CI_METHODS
 from evalsite.studies.models import Study
 
 

@@ -7,7 +7,7 @@ import time
 from django.core.management.base import BaseCommand
 from tqdm import tqdm
 
-from evalsite.core.demo import AAM_KINDS, demo_stimuli, demo_studies
+from evalsite.demo.build import AAM_KINDS, demo_stimuli, demo_studies
 from synthesis import EMOTIONS
 
 

@@ -19,10 +19,12 @@ import numpy as np
 from django.core.management.base import BaseCommand, CommandError
 from tqdm import tqdm
 
-from evalsite.analysis.design import simulated_answer
 from evalsite.participation.models import Assignment
 from evalsite.studies.models import Item, Study
+from evalsite.tasks import kind_of
 
+# The demo crowd's raters for studies of each kind, as in the paper's findings; a study of another
+# kind gets its kind's default behaviour.
 BEHAVIOUR = {
     "preference": {
         "strengths": {"base": 0.0, "decomp": 0.15, "regions": 0.5, "full": 0.7, "original": 2.0},
@@ -63,7 +65,9 @@ def play(base: str, study: Study, number: int, careless: float, progress) -> str
         shown = body["item"]
         item = Item.objects.select_related("first__system", "second__system").get(pk=shown["id"])
         swapped = Assignment.objects.get(session__token=token, item=item).swapped
-        answer = simulated_answer(study.kind, BEHAVIOUR[study.kind], item, swapped, is_careless, rng)
+        kind = kind_of(study)
+        behaviour = BEHAVIOUR.get(kind.name, kind.default_behaviour)
+        answer = kind.simulate(behaviour, item, swapped=swapped, careless=is_careless, rng=rng)
         durations = {s["slot"]: s["duration"] for s in shown["stimuli"]}
         time.sleep(max(durations.values()) + 0.05)  # the server refuses answers sooner than the clip
         _call(

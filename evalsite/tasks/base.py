@@ -1,0 +1,183 @@
+"""What a task kind declares, and the helpers its analysis shares with the other kinds.
+
+A kind is one object that answers every question the site asks about a kind of task, so that
+models, services, views and templates never branch on a kind's name:
+
+- the participant side: ``prompt``, ``choices`` (with their keys), ``slots``, default
+  ``instructions``, whether the screen order is ``counterbalanced``, answer validation and the
+  mapping of an on-screen answer to the canonical, analysed one;
+- the study side: how a spec's attention items are checked (``trap_expected``);
+- the analysis: ``analyse`` (a ``ResponseTable`` in, the JSON-ready result out), ``csv_rows``, the
+  results page's section (``results_template``, ``results_context``) and ``figures``;
+- simulated raters for dry runs and the demo crowd (``simulated_answer``, ``default_behaviour``);
+- the power calculation (``power_inputs``, ``power``).
+
+A new kind subclasses ``TaskKind`` in one module and names that module in the
+``EVALSITE_TASK_KINDS`` setting (docs/architecture.md).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from evalsite.core.errors import BadRequest
+
+
+@dataclass(frozen=True)
+class Choice:
+    value: str
+    label: str
+    key: str
+
+    def as_json(self) -> dict:
+        return {"value": self.value, "label": self.label, "key": self.key}
+
+
+@dataclass(frozen=True)
+class PowerInput:
+    """One number the design page asks for the kind's power calculation."""
+
+    name: str
+    label: str
+    default: str
+
+
+# Every kind's power calculation takes these two after its own inputs.
+ALPHA = PowerInput("alpha", "alpha", "0.05")
+POWER = PowerInput("power", "power", "0.8")
+
+
+class TaskKind:
+    """Base class. Subclasses set ``name``, ``label``, ``slots``, ``choices``, ``prompt`` and
+    ``instructions`` and implement ``analyse``, ``csv_rows`` and ``simulated_answer``."""
+
+    name: str = ""
+    # How the admin and the pages name the kind (the model field's choice label).
+    label: str = ""
+    slots: tuple[str, ...] = ("main",)
+    choices: tuple[Choice, ...] = ()
+    prompt: str = ""
+    # The instructions a study of this kind gets when its spec gives none.
+    instructions: str = ""
+    # The canonical answers, as analysed; by default the on-screen values themselves.
+    canonical_answers: tuple[str, ...] = ()
+    # Whether the screen order of an item's stimuli is counterbalanced across raters.
+    counterbalanced: bool = False
+    # Whether the results page offers a choice of interval method (Wilson or Clopper-Pearson).
+    offers_ci_choice: bool = False
+    # The design page's inputs; ``power`` gets their values as floats.
+    power_inputs: tuple[PowerInput, ...] = ()
+    # The dry run's starting behaviour (the design page shows it as JSON).
+    default_behaviour: dict = {}
+    # The results page's section for this kind: a template's name, rendered with the page's context
+    # (``result``, ``kind_result``, ``study``, ``kind`` and ``results_context``'s entries).
+    results_template: str = ""
+
+    # ---- participant side
+
+    @property
+    def paired(self) -> bool:
+        """Whether an item shows two stimuli (a first and a second)."""
+        return len(self.slots) == 2
+
+    def choice_values(self) -> list[str]:
+        return [choice.value for choice in self.choices]
+
+    def validate(self, answer) -> str:
+        """Return ``answer`` when it is one of the choices; raise ``BadRequest`` naming it otherwise."""
+        if not isinstance(answer, str) or answer not in self.choice_values():
+            raise BadRequest(
+                f"answer {answer!r} is not one of {', '.join(self.choice_values())}", code="invalid_answer"
+            )
+        return answer
+
+    def canonical(self, answer: str, *, swapped: bool) -> str:
+        """The analysed answer for an on-screen ``answer`` (``swapped``: the item's order on screen)."""
+        return answer
+
+    def on_screen(self, canonical: str, *, swapped: bool) -> str:
+        """The on-screen answer that ``canonical`` maps to: the inverse of ``canonical``."""
+        return canonical
+
+    def slot_stimuli(self, item, *, swapped: bool) -> list[tuple[str, object]]:
+        """(slot, stimulus) pairs in screen order."""
+        return [("main", item.first)]
+
+    def all_canonical_answers(self) -> list[str]:
+        return list(self.canonical_answers or self.choice_values())
+
+    # ---- study side
+
+    def trap_expected(self, card_answer: str) -> list[str] | None:
+        """The canonical answers that pass a trapping item whose card asks for ``card_answer``;
+        None when the card asks for something this kind cannot answer."""
+        return [card_answer] if card_answer in self.all_canonical_answers() else None
+
+    # ---- analysis
+
+    def analyse(self, table, *, rng: np.random.Generator, ci_method: str = "wilson", n_boot: int = 200) -> dict:
+        """The JSON-ready analysis of ``table`` (a ``ResponseTable`` of this kind's study)."""
+        raise NotImplementedError
+
+    def csv_rows(self, result: dict) -> list[dict]:
+        """``result`` (of ``analyse``) as the rows of results.csv."""
+        raise NotImplementedError
+
+    def results_context(self, result: dict) -> dict:
+        """Extra context for ``results_template``: data laid out for the page."""
+        return {}
+
+    @property
+    def results_page_template(self):
+        """What the results page includes: ``results_template``'s name, or (overridden) a compiled
+        ``django.template.Template``, for a kind that keeps its section in its own module."""
+        return self.results_template
+
+    def figures(self, result: dict) -> dict:
+        """Figure name -> a function of no arguments that draws it (a matplotlib figure)."""
+        return {}
+
+    # ---- simulated raters
+
+    def simulate(self, behaviour: dict, item, *, swapped: bool, careless: bool, rng: np.random.Generator) -> str:
+        """What a simulated rater of ``behaviour`` answers on screen for ``item`` (shown ``swapped``):
+        attention checks passed unless ``careless``, which answers at random."""
+        if careless:
+            return str(rng.choice(self.choice_values()))
+        if item.expected:  # attention checks: an attentive rater passes them
+            return self.on_screen(item.expected[0], swapped=swapped)
+        return self.simulated_answer(behaviour, item, swapped=swapped, rng=rng)
+
+    def simulated_answer(self, behaviour: dict, item, *, swapped: bool, rng: np.random.Generator) -> str:
+        """What an attentive simulated rater of ``behaviour`` answers on screen for a rated ``item``."""
+        raise NotImplementedError
+
+    # ---- power
+
+    def power(self, values: dict[str, float]) -> tuple[dict, str]:
+        """The power calculation for the design page's ``values``: (result, a note on the method)."""
+        raise NotImplementedError
+
+
+def rounded(x, digits: int = 4):
+    """A number (or nested list of them) rounded for JSON; NaN and None become None."""
+    if x is None:
+        return None
+    if isinstance(x, np.ndarray) and x.ndim == 0:
+        x = x.item()
+    if isinstance(x, list | tuple | np.ndarray):
+        return [rounded(v, digits) for v in x]
+    x = float(x)
+    return None if np.isnan(x) else round(x, digits)
+
+
+def p_value(x):
+    """A p-value to four significant digits (fixed decimals would print 3e-9 as 0.0)."""
+    return None if x is None else float(f"{float(x):.4g}")
+
+
+def percent(counts: np.ndarray) -> list[float]:
+    total = counts.sum()
+    return [rounded(100 * c / total, 2) if total else None for c in counts]

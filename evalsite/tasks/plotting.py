@@ -1,0 +1,25 @@
+"""What the kinds' figures share: matplotlib without a display, imported only when a figure is drawn
+(so that a worker serving participants never loads it), and the project's colours."""
+
+from __future__ import annotations
+
+PALETTE = {"first": "#1f5fbf", "none": "#b8c0cc", "second": "#d9822b"}
+BAR = "#1f5fbf"
+INK = "#1d2330"
+MUTED = "#5b6475"
+SERIES = ["#1f5fbf", "#d9822b", "#5b8c5a", "#8c5a8c"]
+
+
+def pyplot():
+    """matplotlib.pyplot on the Agg back end (render to files only)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def despine(ax) -> None:
+    for side in ("top", "right"):
+        ax.spines[side].set_visible(False)

@@ -1,0 +1,219 @@
+"""Side-by-side preference (the paper's Table 1): which of two videos looks more natural.
+
+Items are pairs of systems, shown in counterbalanced order; on screen a rater answers left, right or
+no preference, analysed as first, second or none. The analysis gives per pair the vote shares with
+exact binomial tests (Holm across pairs), per emotion too, and a Bradley-Terry-Davidson ranking.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from evalsite.stats import inference
+from evalsite.stats import power as sample_size
+from evalsite.tasks import plotting
+from evalsite.tasks.base import ALPHA, POWER, Choice, PowerInput, TaskKind, p_value, percent, rounded
+from synthesis import EMOTIONS
+
+
+class PreferenceKind(TaskKind):
+    name = "preference"
+    label = "side-by-side preference"
+    slots = ("left", "right")
+    choices = (
+        Choice("left", "Left is better", "1"),
+        Choice("none", "No preference", "2"),
+        Choice("right", "Right is better", "3"),
+    )
+    prompt = "Which video looks more natural? Watch both to the end, then choose."
+    instructions = (
+        "You will see two videos of a talking face saying the same sentence. Watch both, then "
+        "say which looks more natural, or that you have no preference."
+    )
+    canonical_answers = ("first", "second", "none")
+    counterbalanced = True
+    power_inputs = (
+        PowerInput("split", "Share of decisive votes for the better system", "0.6"),
+        PowerInput("tie_share", "Share of “no preference” votes", "0.2"),
+        ALPHA,
+        POWER,
+    )
+    default_behaviour = {"strengths": {}, "ties": 0.5, "careless": 0.05}
+    results_template = "tasks/preference-results.html"
+
+    def canonical(self, answer: str, *, swapped: bool) -> str:
+        if answer == "none":
+            return "none"
+        on_left = answer == "left"
+        # Not swapped: the item's first stimulus is on the left.
+        return "first" if on_left != swapped else "second"
+
+    def on_screen(self, canonical: str, *, swapped: bool) -> str:
+        if canonical == "none":
+            return "none"
+        return "left" if (canonical == "first") != swapped else "right"
+
+    def slot_stimuli(self, item, *, swapped: bool):
+        first, second = (item.second, item.first) if swapped else (item.first, item.second)
+        return [("left", first), ("right", second)]
+
+    def trap_expected(self, card_answer: str) -> list[str]:
+        # A preference trap's card says "choose this video": it is always the first stimulus.
+        return ["first"]
+
+    # ---- analysis
+
+    def pair_counts(self, table) -> dict[tuple[str, str], np.ndarray]:
+        """(first system, second system) -> response indices of that pair's items."""
+        pairs = np.array(
+            [f"{a}\0{b}" for a, b in zip(table.items.first_system, table.items.second_system, strict=True)]
+        )
+        out = {}
+        for key in sorted(set(pairs)):
+            members = np.flatnonzero(pairs == key)
+            out[tuple(key.split("\0"))] = np.flatnonzero(np.isin(table.item, members))
+        return out
+
+    def counts(self, answers: np.ndarray) -> dict:
+        first, second, none = np.bincount(answers, minlength=3)[:3]
+        return {"first": int(first), "second": int(second), "none": int(none)}
+
+    def analyse(self, table, *, rng: np.random.Generator, ci_method: str = "wilson", n_boot: int = 200) -> dict:
+        emotions = np.array(table.items.emotion)
+        pairs = []
+        for (a, b), rows in self.pair_counts(table).items():
+            answers = table.answer[rows]
+            counts = self.counts(answers)
+            by_emotion = {}
+            for emotion in [e for e in EMOTIONS if e in set(emotions)]:
+                mine = rows[emotions[table.item[rows]] == emotion]
+                c = self.counts(table.answer[mine])
+                by_emotion[emotion] = {
+                    "counts": c,
+                    "percent": dict(zip(c, percent(np.array(list(c.values()))), strict=True)),
+                    "p_value": p_value(inference.binomial_p(c["first"], c["second"])),
+                }
+            pairs.append(
+                {
+                    "systems": [a, b],
+                    "n": int(len(rows)),
+                    "counts": counts,
+                    "percent": dict(zip(counts, percent(np.array(list(counts.values()))), strict=True)),
+                    "p_value": inference.binomial_p(counts["first"], counts["second"]),
+                    "by_emotion": by_emotion,
+                    # Order effects: how often the left-hand video won, whatever the system.
+                    "left_chosen": int(
+                        ((answers == 0) & ~table.swapped[rows]).sum() + ((answers == 1) & table.swapped[rows]).sum()
+                    ),
+                }
+            )
+        for pair, p_holm in zip(pairs, inference.holm([p["p_value"] for p in pairs]), strict=True):
+            pair["p_value"], pair["p_holm"] = p_value(pair["p_value"]), p_value(p_holm)
+        return {"pairs": pairs, "ranking": self.ranking(pairs, rng=rng, n_boot=n_boot)}
+
+    def ranking(self, pairs: list[dict], *, rng: np.random.Generator, n_boot: int) -> dict | None:
+        """Bradley-Terry-Davidson strengths with bootstrap 95% intervals (three systems or more)."""
+        systems = sorted({s for p in pairs for s in p["systems"]})
+        if len(systems) < 3:
+            return None
+        index = {s: i for i, s in enumerate(systems)}
+        wins, ties = np.zeros((len(systems),) * 2), np.zeros((len(systems),) * 2)
+        for p in pairs:
+            i, j = (index[s] for s in p["systems"])
+            wins[i, j] += p["counts"]["first"]
+            wins[j, i] += p["counts"]["second"]
+            ties[i, j] += p["counts"]["none"]
+            ties[j, i] += p["counts"]["none"]
+        fit = inference.davidson_bootstrap(wins, ties, n_boot=n_boot, rng=rng)
+        order = np.argsort(-fit["log_strength"])
+        return {
+            "model": "Bradley-Terry with ties (Davidson 1970); log-strengths centred on zero",
+            "systems": [
+                {
+                    "system": systems[i],
+                    "log_strength": rounded(fit["log_strength"][i]),
+                    "ci": [rounded(fit["ci_low"][i]), rounded(fit["ci_high"][i])],
+                }
+                for i in order
+            ],
+            "tie_parameter": rounded(fit["nu"]),
+            "bootstrap_replicates": n_boot,
+        }
+
+    def csv_rows(self, result: dict) -> list[dict]:
+        rows = []
+        for pair in result["pairs"]:
+            scopes = [("all", pair), *pair["by_emotion"].items()]
+            for scope, part in scopes:
+                rows.append(
+                    {
+                        "first": pair["systems"][0],
+                        "second": pair["systems"][1],
+                        "emotion": scope,
+                        **{f"n_{k}": v for k, v in part["counts"].items()},
+                        **{f"percent_{k}": v for k, v in part["percent"].items()},
+                        "p_value": part["p_value"],
+                        "p_holm": pair["p_holm"] if scope == "all" else "",
+                    }
+                )
+        return rows
+
+    def figures(self, result: dict) -> dict:
+        return {"preference": lambda: _preference_figure(result)} if result["pairs"] else {}
+
+    # ---- simulated raters: Davidson's model with log-strengths per system
+
+    def simulated_answer(self, behaviour: dict, item, *, swapped: bool, rng: np.random.Generator) -> str:
+        strengths = behaviour.get("strengths", {})
+        a, b = np.exp(strengths.get(item.first.system.slug, 0.0)), np.exp(strengths.get(item.second.system.slug, 0.0))
+        nu = float(behaviour.get("ties", 0.5))
+        tie = nu * np.sqrt(a * b)
+        outcome = rng.choice(3, p=np.array([a, b, tie]) / (a + b + tie))
+        if outcome == 2:
+            return "none"
+        return "left" if (outcome == 0) != swapped else "right"
+
+    def power(self, values: dict[str, float]) -> tuple[dict, str]:
+        result = sample_size.preference_votes_needed(
+            values["split"], tie_share=values["tie_share"], alpha=values["alpha"], power=values["power"]
+        )
+        return result, "Votes per pair of systems, exact two-sided binomial test of the decisive votes."
+
+
+def _stars(p_holm: float | None) -> str:
+    if p_holm is None:
+        return ""
+    return "***" if p_holm < 0.001 else "**" if p_holm < 0.01 else "*" if p_holm < 0.05 else ""
+
+
+def _preference_figure(preference: dict):
+    plt = plotting.pyplot()
+    pairs = preference["pairs"]
+    fig, ax = plt.subplots(figsize=(7, 0.55 * len(pairs) + 1.2))
+    for row, pair in enumerate(pairs):
+        left = 0.0
+        for key in ("first", "none", "second"):
+            width = pair["percent"][key] or 0
+            ax.barh(row, width, left=left, color=plotting.PALETTE[key], edgecolor="white")
+            if width >= 6:
+                ax.text(
+                    left + width / 2,
+                    row,
+                    f"{width:.0f}",
+                    ha="center",
+                    va="center",
+                    color="white" if key != "none" else plotting.INK,
+                    fontsize=9,
+                )
+            left += width
+        ax.text(101, row, _stars(pair["p_holm"]), va="center", fontsize=10)
+    ax.set_yticks(range(len(pairs)), [f"{p['systems'][0]} vs {p['systems'][1]}" for p in pairs])
+    ax.invert_yaxis()
+    ax.set_xlim(0, 106)
+    ax.set_xlabel("% of votes: first system | no preference | second system  (* Holm-corrected p < .05)")
+    ax.set_title("Pairwise preference")
+    plotting.despine(ax)
+    return fig
+
+
+KIND = PreferenceKind()

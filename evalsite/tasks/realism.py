@@ -1,0 +1,146 @@
+"""Realism rating (the paper's Table 2): how real one talking face looks, from 1 to 5.
+
+The analysis gives each system's mean score with its t interval, and a mixed model with crossed
+random intercepts for rater and sentence, with Holm-adjusted pairwise comparisons.
+"""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+from scipy.stats import norm
+
+from evalsite.stats import inference
+from evalsite.stats import power as sample_size
+from evalsite.stats.mixed import fit_crossed
+from evalsite.tasks import plotting
+from evalsite.tasks.base import ALPHA, POWER, Choice, PowerInput, TaskKind, p_value, rounded
+
+
+class RealismKind(TaskKind):
+    name = "realism"
+    label = "realism rating (1-5)"
+    choices = (
+        Choice("1", "1 — completely unreal", "1"),
+        Choice("2", "2", "2"),
+        Choice("3", "3", "3"),
+        Choice("4", "4", "4"),
+        Choice("5", "5 — completely real", "5"),
+    )
+    prompt = "How real does this talking face look? 1 is completely unreal, 5 is completely real."
+    instructions = (
+        "You will see videos of a talking face. Rate how real each looks, from 1 (completely unreal) "
+        "to 5 (completely real)."
+    )
+    power_inputs = (
+        PowerInput("difference", "Difference in mean score", "0.3"),
+        PowerInput("sd", "Standard deviation of scores", "1.0"),
+        ALPHA,
+        POWER,
+    )
+    default_behaviour = {"means": {}, "sd": 1.0, "careless": 0.05}
+    results_template = "tasks/realism-results.html"
+
+    # ---- analysis
+
+    def analyse(self, table, *, rng: np.random.Generator, ci_method: str = "wilson", n_boot: int = 200) -> dict:
+        scores = table.answer + 1  # answers "1".."5" are codes 0..4
+        system = np.array(table.items.first_system)[table.item] if table.n else np.array([], str)
+        systems = {}
+        for name in sorted(set(system)):
+            summary = inference.mean_ci(scores[system == name])
+            systems[name] = {**{k: rounded(v) for k, v in summary.items()}, "n": summary["n"]}
+        return {"systems": systems, "mixed_model": self.mixed_model(table, scores, system)}
+
+    def mixed_model(self, table, scores, system) -> dict | None:
+        """Score ~ system, with crossed random intercepts for rater and sentence (REML)."""
+        names = sorted(set(system))
+        if table.n < 10:
+            return None
+        _, rater = np.unique(table.session, return_inverse=True)
+        _, sentence = np.unique(np.array(table.items.sentence)[table.item], return_inverse=True)
+        design = (system[:, None] == np.array(names)[None, :]).astype(float)
+        fit = fit_crossed(scores.astype(float), design, rater, sentence)
+        se = np.sqrt(np.diag(fit.cov_beta))
+        z = float(norm.ppf(0.975))
+        effects = {
+            name: {
+                "estimate": rounded(fit.beta[i]),
+                "ci": [rounded(fit.beta[i] - z * se[i]), rounded(fit.beta[i] + z * se[i])],
+            }
+            for i, name in enumerate(names)
+        }
+        comparisons = []
+        for i, j in itertools.combinations(range(len(names)), 2):
+            difference = fit.beta[i] - fit.beta[j]
+            variance = fit.cov_beta[i, i] + fit.cov_beta[j, j] - 2 * fit.cov_beta[i, j]
+            p = float(2 * norm.sf(abs(difference) / np.sqrt(variance))) if variance > 0 else None
+            comparisons.append({"systems": [names[i], names[j]], "difference": rounded(difference), "p_value": p})
+        for c, p_holm in zip(comparisons, inference.holm([c["p_value"] for c in comparisons]), strict=True):
+            c["p_value"], c["p_holm"] = p_value(c["p_value"]), p_value(p_holm)
+        return {
+            "formula": "score ~ 0 + system, random intercepts: rater, sentence (crossed); REML",
+            "system_effects": effects,
+            "pairwise": comparisons,
+            "variance": {
+                "rater": rounded(fit.var_rater),
+                "sentence": rounded(fit.var_sentence),
+                "residual": rounded(fit.sigma2),
+            },
+            "n_raters": int(rater.max()) + 1,
+            "n_sentences": int(sentence.max()) + 1,
+        }
+
+    def csv_rows(self, result: dict) -> list[dict]:
+        effects = (result.get("mixed_model") or {}).get("system_effects", {})
+        return [
+            {
+                "system": name,
+                "mean": s["mean"],
+                "ci_low": s["ci"][0],
+                "ci_high": s["ci"][1],
+                "n": s["n"],
+                "sd": s["sd"],
+                "mixed_estimate": effects.get(name, {}).get("estimate", ""),
+                "mixed_ci_low": (effects.get(name, {}).get("ci") or ["", ""])[0],
+                "mixed_ci_high": (effects.get(name, {}).get("ci") or ["", ""])[1],
+            }
+            for name, s in result["systems"].items()
+        ]
+
+    def figures(self, result: dict) -> dict:
+        return {"realism": lambda: _realism_figure(result)} if result["systems"] else {}
+
+    # ---- simulated raters: a normal score per system, rounded and clipped to the scale
+
+    def simulated_answer(self, behaviour: dict, item, *, swapped: bool, rng: np.random.Generator) -> str:
+        mean = behaviour.get("means", {}).get(item.first.system.slug, 3.0)
+        return str(int(np.clip(np.round(rng.normal(mean, float(behaviour.get("sd", 1.0)))), 1, 5)))
+
+    def power(self, values: dict[str, float]) -> tuple[dict, str]:
+        result = sample_size.realism_raters_needed(
+            values["difference"], values["sd"], alpha=values["alpha"], power=values["power"]
+        )
+        return result, "Ratings per system, two-sided t test between two systems."
+
+
+def _realism_figure(realism: dict):
+    plt = plotting.pyplot()
+    systems = list(realism["systems"])
+    means = [realism["systems"][s]["mean"] or 0 for s in systems]
+    lows = [m - (realism["systems"][s]["ci"][0] or m) for s, m in zip(systems, means, strict=True)]
+    highs = [(realism["systems"][s]["ci"][1] or m) - m for s, m in zip(systems, means, strict=True)]
+    fig, ax = plt.subplots(figsize=(max(4, 0.9 * len(systems) + 1.5), 3.6))
+    ax.bar(
+        range(len(systems)), means, color=plotting.BAR, yerr=[lows, highs], capsize=4, error_kw={"ecolor": plotting.INK}
+    )
+    ax.set_xticks(range(len(systems)), systems, rotation=20, ha="right")
+    ax.set_ylim(1, 5)
+    ax.set_ylabel("mean realism (1 unreal - 5 real), 95% CI")
+    ax.set_title("Realism")
+    plotting.despine(ax)
+    return fig
+
+
+KIND = RealismKind()
