@@ -52,6 +52,10 @@ class Registry(Mapping):
     def unregister(self, name: str) -> None:
         self._loaded().pop(name, None)
 
+    def reload(self) -> None:
+        """Read the setting again on next use (the tests' settings overrides call this)."""
+        self._kinds = None
+
 
 KINDS = Registry()
 
