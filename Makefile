@@ -22,7 +22,7 @@ endif
 DEMO_CORPUS := $(DEMO_VAR)/corpus/default
 DEMO_ENV += VTTS_VAR_DIR=$(DEMO_VAR) EVALSITE_VAR_DIR=$(DEMO_VAR)
 
-.PHONY: demo demo-crowd test test-postgres lint serve clean-venv
+.PHONY: demo demo-crowd test test-fast test-postgres lint serve clean-venv
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -62,17 +62,24 @@ serve: $(VENV)/.lock-runtime
 	BIN=$(BIN) scripts/serve-with-worker --bind $(HOST):$(PORT) --workers $${WEB_CONCURRENCY:-3} \
 	  --worker-class gthread --threads 2 --worker-connections $${WORKER_CONNECTIONS:-100} --access-logfile -
 
+# The whole suite (the slowest 20 tests listed at the end), then the database tests on PostgreSQL.
 test: $(VENV)/.lock-test
 	@bash scripts/ensure-chromium
-	@$(BIN)/python -m pytest $(PYTEST_ARGS); status=$$?; \
+	@$(BIN)/python -m pytest --durations=20 $(PYTEST_ARGS); status=$$?; \
 	  if [ $$status -eq 5 ]; then echo "make test: pytest collected no tests"; fi; exit $$status
 	@$(MAKE) --no-print-directory test-postgres
+
+# The inner loop: everything but the tests marked slow (whole pipelines, corpora, servers) and the
+# browser tests, on SQLite; under 3 minutes on the 2-core machine. `make test` stays the full check.
+test-fast: $(VENV)/.lock-test
+	@$(BIN)/python -m pytest -m "not slow and not browser" -q $(PYTEST_ARGS); status=$$?; \
+	  if [ $$status -eq 5 ]; then echo "make test-fast: pytest collected no tests"; fi; exit $$status
 
 # The site's database tests once more against a real PostgreSQL server (Debian's, started under var/pg).
 test-postgres: $(VENV)/.lock-test
 	@url=$$(scripts/ensure-postgres) || exit $$?; \
 	  echo "database tests again, on PostgreSQL ($$url)"; \
-	  DATABASE_URL=$$url $(BIN)/python -m pytest -m "not browser" tests/evalsite $(PYTEST_ARGS); status=$$?; \
+	  DATABASE_URL=$$url $(BIN)/python -m pytest --durations=20 -m "not browser" tests/evalsite $(PYTEST_ARGS); status=$$?; \
 	  scripts/ensure-postgres stop; \
 	  if [ $$status -eq 5 ]; then echo "make test-postgres: pytest collected no tests"; fi; exit $$status
 

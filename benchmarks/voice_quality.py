@@ -36,7 +36,8 @@ def main() -> None:
     from synthesis import EMOTIONS
     from synthesis.actor.sentences import load_sentences
     from synthesis.corpus import Corpus
-    from synthesis.hmm.evaluation import (
+    from synthesis.voice import Synthesizer, load_voice
+    from synthesis.voice_evaluation import (
         EmotionClassifier,
         PhoneMeanBaseline,
         clip_features,
@@ -44,7 +45,6 @@ def main() -> None:
         recorded_shapes,
         trajectory_report,
     )
-    from synthesis.voice import Synthesizer, load_voice
 
     voice = load_voice(args.voice)
     corpus = Corpus.open(args.corpus)

@@ -55,8 +55,8 @@ def main() -> None:
     from machine import describe
 
     from synthesis.corpus import Corpus
-    from synthesis.hmm.evaluation import PhoneMeanBaseline, trajectory_report
     from synthesis.voice import load_voice, train_voice
+    from synthesis.voice_evaluation import PhoneMeanBaseline, trajectory_report
 
     work = ROOT / "var" / "bench" / "voice-tuning"
     view = validation_view(args.corpus, work / "corpus")

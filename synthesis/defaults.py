@@ -3,7 +3,10 @@
 from __future__ import annotations
 
 import os
+from collections.abc import Callable
 from pathlib import Path
+
+from synthesis.progress import Progress
 
 VAR_DIR = Path(os.environ.get("VTTS_VAR_DIR", Path(__file__).resolve().parents[1] / "var"))
 DEFAULT_SENTENCES_PER_EMOTION = 10
@@ -19,9 +22,12 @@ def default_corpus_dir() -> Path:
     return VAR_DIR / "corpus" / "default"
 
 
-def ensure_default_voice(show_progress: bool = True, kind: str = DEFAULT_AAM_KIND) -> Path:
+def ensure_default_voice(
+    kind: str = DEFAULT_AAM_KIND, *, recording: Callable | None = None, training: Progress | None = None
+) -> Path:
     """The default voice's directory (with an AAM of ``kind``), recording the corpus, building the
-    AAM and training as needed."""
+    AAM and training as needed. ``recording`` is ``record_corpus``'s progress factory, ``training``
+    ``train_voice``'s progress; each is used only if that step runs."""
     import shutil
 
     from synthesis.errors import ModelFileError
@@ -44,17 +50,12 @@ def ensure_default_voice(show_progress: bool = True, kind: str = DEFAULT_AAM_KIN
     corpus_dir = default_corpus_dir()
     if not (corpus_dir / "corpus.json").is_file():
         corpus_dir.parent.mkdir(parents=True, exist_ok=True)
-        progress = None
-        if show_progress:
-            from synthesis.commands.progress import frame_bar
-
-            progress = frame_bar("recording the default actor")
-        record_corpus(corpus_dir, sentences_per_emotion=DEFAULT_SENTENCES_PER_EMOTION, progress=progress, preview=True)
+        record_corpus(corpus_dir, sentences_per_emotion=DEFAULT_SENTENCES_PER_EMOTION, progress=recording, preview=True)
     model_path = VAR_DIR / "models" / f"default-{kind}.npz"
     if not model_path.is_file():
         model_path.parent.mkdir(parents=True, exist_ok=True)
         model = AAM(kind).fit(TrainingSet.from_corpus(Corpus.open(corpus_dir)))
         save_model(model, model_path)
     voice_dir.parent.mkdir(parents=True, exist_ok=True)
-    train_voice(corpus_dir, model_path, voice_dir, show_progress=show_progress)
+    train_voice(corpus_dir, model_path, voice_dir, progress=training)
     return voice_dir

@@ -19,7 +19,7 @@ import numpy as np
 
 from synthesis import EMOTIONS
 from synthesis.corpus import CORPUS_FORMAT, Corpus
-from synthesis.errors import UsageError
+from synthesis.errors import ArgumentError, UsageError
 from synthesis.files import check_parent, staged_directory
 from synthesis.media import VideoWriter, read_audio, stream_video, video_info, write_wav
 from synthesis.pointsets import read_labelled_frames, scheme_for
@@ -89,15 +89,15 @@ def import_recording(
 
 def _check_options(emotion: str, kind: str, split: str, transcript: str) -> None:
     if emotion not in EMOTIONS:
-        raise UsageError(f"--emotion {emotion!r} is not one of {', '.join(EMOTIONS)}")
+        raise ArgumentError("emotion", emotion, f"is not one of {', '.join(EMOTIONS)}")
     if kind not in KINDS:
-        raise UsageError(f"--kind {kind!r} is not one of {', '.join(KINDS)}")
+        raise ArgumentError("kind", kind, f"is not one of {', '.join(KINDS)}")
     if split not in SPLITS:
-        raise UsageError(f"--split {split!r} is not one of {', '.join(SPLITS)}")
+        raise ArgumentError("split", split, f"is not one of {', '.join(SPLITS)}")
     if kind == "speech" and not transcript.strip():
-        raise UsageError("--transcript is empty: give the words spoken in the video")
+        raise ArgumentError("transcript", transcript, "is empty: give the words spoken in the video")
     if kind != "speech" and emotion != "neutral":
-        raise UsageError(f"a {kind} clip is neutral: leave out --emotion {emotion}")
+        raise ArgumentError("emotion", emotion, f"is not for a {kind} clip, which is neutral: leave it out")
 
 
 def _existing_index(corpus_dir: Path) -> dict | None:
@@ -219,8 +219,8 @@ def write_phone_labels(path: Path, transcript: str, audio: np.ndarray, sample_ra
         aligned = align_phones(reference.audio, rate, [(p.name, p.start, p.end) for p in timed], audio, sample_rate)
     except ValueError as error:
         raise UsageError(
-            f"the transcript's speech and the recording's cannot be aligned ({error}): check that --transcript is "
-            "what is said in the video"
+            f"the transcript's speech and the recording's cannot be aligned ({error}): check that the transcript "
+            "is what is said in the video"
         ) from error
     phones = [(p.name, p.start, p.end, -1) for p in aligned]
     write_labels(path, phones)

@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from synthesis.errors import UsageError
+from synthesis.errors import ArgumentError, UsageError
 
 IDENTITY_FIXTURE = Path(__file__).resolve().parents[1] / "fixtures" / "identity" / "astronaut.json"
 
@@ -133,26 +133,26 @@ def write_pts(path: Path, points: np.ndarray) -> None:
         raise
 
 
-def read_labelled_frames(directory: Path) -> dict[int, np.ndarray]:
-    """``<frame-index>.pts`` files of a directory, by frame index (0-based).
+def read_labelled_frames(labels: Path) -> dict[int, np.ndarray]:
+    """The ``<frame-index>.pts`` files of the directory ``labels``, by frame index (0-based).
 
     Every file must hold the same number of points, in a known scheme.
     """
-    directory = Path(directory)
+    directory = Path(labels)
     if not directory.is_dir():
-        raise UsageError(f"--labels {str(directory)!r} is not a directory of <frame-index>.pts files")
-    labels: dict[int, np.ndarray] = {}
+        raise ArgumentError("labels", str(directory), "is not a directory of <frame-index>.pts files")
+    frames: dict[int, np.ndarray] = {}
     for path in sorted(directory.glob("*.pts")):
         if not path.stem.isdigit():
             raise UsageError(f"{path.name}: label files are named by frame index from 0, like 0.pts or 000120.pts")
         index = int(path.stem)
-        if index in labels:
+        if index in frames:
             raise UsageError(f"{directory} labels frame {index} twice")
-        labels[index] = read_pts(path)
-    if not labels:
-        raise UsageError(f"--labels {str(directory)!r} holds no .pts files")
-    check_point_counts({f"{i}.pts": p for i, p in labels.items()}, str(directory))
-    return dict(sorted(labels.items()))
+        frames[index] = read_pts(path)
+    if not frames:
+        raise ArgumentError("labels", str(directory), "holds no .pts files")
+    check_point_counts({f"{i}.pts": p for i, p in frames.items()}, str(directory))
+    return dict(sorted(frames.items()))
 
 
 def check_point_counts(shapes: dict[str, np.ndarray], where: str) -> PointScheme:

@@ -17,11 +17,12 @@ import numpy as np
 
 from synthesis import EMOTIONS, __version__
 from synthesis.aam import AAM, load_model, save_model
-from synthesis.errors import ModelFileError, UsageError
+from synthesis.errors import ArgumentError, ModelFileError, UsageError
 from synthesis.files import check_format, check_new_directory, staged_directory
 from synthesis.hmm.cat import CATStream
 from synthesis.hmm.features import MODEL_RATE, to_video_rate
 from synthesis.hmm.tree import Tree
+from synthesis.progress import Progress
 
 VOICE_FORMAT = "vtts-voice"
 VOICE_VERSION = 1
@@ -226,9 +227,11 @@ def train_voice(
     *,
     realign: int = 0,
     mdl_factor: float = 2.0,
-    show_progress: bool = False,
+    progress: Progress | None = None,
 ) -> Voice:
-    """Train a voice from a corpus and an AAM and write it to ``output`` (a new directory)."""
+    """Train a voice from a corpus and an AAM and write it to ``output`` (a new directory);
+    ``progress`` is told the number of steps (sentences encoded, then tree-growing rounds) and
+    each one done."""
     import time
 
     from synthesis.corpus import Corpus
@@ -237,9 +240,9 @@ def train_voice(
     output = Path(output)
     check_new_directory(output)
     if realign < 0:
-        raise UsageError(f"--realign {realign} must be >= 0")
+        raise ArgumentError("realign", realign, "must be >= 0")
     if mdl_factor <= 0:
-        raise UsageError(f"--mdl {mdl_factor} must be > 0")
+        raise ArgumentError("mdl_factor", mdl_factor, "must be > 0")
     corpus = Corpus.open(corpus_dir)
     aam = aam_path if isinstance(aam_path, AAM) else load_model(aam_path)
     missing = [g for g in aam.groups_ if g not in corpus.groups]
@@ -247,16 +250,12 @@ def train_voice(
         raise UsageError(f"the AAM's points do not match the corpus's ({', '.join(missing) or 'point count'})")
     start = time.perf_counter()
     sentences = corpus.clips("speech", "train")
-    bar = None
-    if show_progress:
-        from tqdm import tqdm
-
-        bar = tqdm(total=len(sentences) + N_STATES * (realign + 1), unit="step", desc="training")
-    tick = bar.update if bar else None
+    tick = None
+    if progress is not None:
+        progress.start(len(sentences) + N_STATES * (realign + 1))
+        tick = progress.tick
     data = prepare(corpus, aam, tick)
     stream, duration, _ = train_streams(data, realign=realign, mdl_factor=mdl_factor, progress=tick)
-    if bar:
-        bar.close()
     info = {
         "corpus": str(corpus_dir),
         "aam_kind": aam.kind,

@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from django.db import connection
 
+from evalsite.participation import rules
 from evalsite.participation.models import Assignment, Response, Session
 from evalsite.studies.models import Item, Study
 from evalsite.tasks import kind_of
@@ -23,7 +24,7 @@ class Filters:
     include_failed_attention: bool = False
 
     def describe(self) -> dict:
-        statuses = [Session.Status.ACTIVE, Session.Status.COMPLETED]
+        statuses = rules.counted_statuses()
         if self.include_failed_attention:
             statuses.append(Session.Status.FAILED_ATTENTION)
         return {
@@ -119,8 +120,8 @@ def _response_rows(study_id: int, statuses: list[str], answers: tuple[str, ...])
         f"SELECT a.item_id, a.session_id, a.swapped, CASE r.canonical {code} ELSE -1 END "  # noqa: S608
         f"FROM {sessions} s JOIN {assignments} a ON a.session_id = s.id "
         f"JOIN {responses} r ON r.assignment_id = a.id "
-        f"WHERE s.study_id = %s AND a.withdrawn = %s AND s.status IN ({', '.join(['%s'] * len(statuses))})"
+        f"WHERE s.study_id = %s AND {rules.answered_sql('a')} AND s.status IN ({', '.join(['%s'] * len(statuses))})"
     )
     with connection.cursor() as cursor:
-        cursor.execute(sql, [*answers, study_id, False, *statuses])
+        cursor.execute(sql, [*answers, study_id, *statuses])
         return np.array(cursor.fetchall(), dtype=np.int64).reshape(-1, 4)

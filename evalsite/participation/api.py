@@ -14,7 +14,7 @@ from django.views.decorators.cache import never_cache
 from django.views.decorators.csrf import csrf_exempt
 
 from evalsite.core.errors import ApiError, BadRequest, NotFound, PayloadTooLarge
-from evalsite.participation import rows, selectors, services
+from evalsite.participation import selectors, services
 from evalsite.participation.openapi import openapi_document
 from evalsite.studies.models import Study
 
@@ -65,7 +65,7 @@ def _session(token: str):
 
 
 def _study(slug: str) -> Study:
-    study = rows.study_by_slug(slug)
+    study = selectors.study_by_slug(slug)
     if study is None:
         raise NotFound(f"no study {slug!r}", code="unknown_study")
     return study

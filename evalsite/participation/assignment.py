@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 from django.db.models import Q
 
-from evalsite.participation import rows
+from evalsite.participation import rows, rules
 from evalsite.participation.models import Assignment, Session
 from evalsite.studies.models import Item, Study
 
@@ -29,25 +29,12 @@ def live_since(study: Study, now: dt.datetime) -> dt.datetime:
 def counted(prefix: str = "") -> Q:
     """Assignments that count as complete ratings (a positive condition: in a conditional
     aggregate over a multi-valued relation a negation would turn into a subquery)."""
-    return Q(
-        **{
-            f"{prefix}answered__isnull": False,
-            f"{prefix}withdrawn": False,
-            f"{prefix}session__status__in": [Session.Status.ACTIVE, Session.Status.COMPLETED],
-        }
-    )
+    return rules.answered_q(prefix) & Q(**{f"{prefix}session__status__in": rules.counted_statuses()})
 
 
 def reserving(study: Study, now: dt.datetime, prefix: str = "") -> Q:
     """Unanswered assignments whose session is active and was seen within the time-out."""
-    return Q(
-        **{
-            f"{prefix}answered__isnull": True,
-            f"{prefix}withdrawn": False,
-            f"{prefix}session__status": Session.Status.ACTIVE,
-            f"{prefix}session__last_seen__gt": live_since(study, now),
-        }
-    )
+    return rules.pending_q(prefix) & rules.live_session_q(live_since(study, now), f"{prefix}session__")
 
 
 @dataclass(frozen=True)

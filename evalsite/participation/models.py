@@ -6,6 +6,7 @@ import secrets
 
 from django.db import models
 
+from evalsite.participation.rules import pending_q
 from evalsite.studies.models import Item, Study
 
 
@@ -79,7 +80,7 @@ class Assignment(models.Model):
             # The reservations: without it each session start read every assignment ever made.
             models.Index(
                 fields=["session", "item", "swapped"],
-                condition=models.Q(answered__isnull=True, withdrawn=False),
+                condition=pending_q(),
                 name="pending_assignment",
             ),
         ]

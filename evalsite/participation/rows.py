@@ -20,6 +20,7 @@ import psycopg
 from django.db import DEFAULT_DB_ALIAS, connection, connections, transaction
 from django.db.models import Model
 
+from evalsite.participation import rules
 from evalsite.participation.models import Assignment, Response, Session
 from evalsite.studies.models import Item, Stimulus, Study
 
@@ -87,11 +88,6 @@ def _fetch(db, sql: str, params: list, rows: bool = True) -> list[tuple]:
     with db.wrap_database_errors, psycopg.Cursor(db.connection) as cursor:
         cursor.execute(sql, params)
         return cursor.fetchall() if rows else []
-
-
-# A session's assignments still to answer. Booleans are compared with NOT, which both
-# PostgreSQL's booleans and SQLite's integers understand.
-_PENDING = "a.answered IS NULL AND NOT a.withdrawn"
 
 
 # The columns the session and study look-ups go by; the keys are this module's, never a caller's.
@@ -164,7 +160,7 @@ def lock_study(study: Study) -> Study:
 @functools.cache
 def _completion_query(vendor: str) -> str:
     return (
-        f"SELECT (SELECT COUNT(*) FROM {_table(Assignment)} a WHERE a.session_id = %s AND {_PENDING}), "
+        f"SELECT (SELECT COUNT(*) FROM {_table(Assignment)} a WHERE a.session_id = %s AND {rules.pending_sql('a')}), "
         f"(SELECT COUNT(*) FROM {_table(Response)} r INNER JOIN {_table(Assignment)} a "
         "ON a.id = r.assignment_id WHERE a.session_id = %s AND NOT r.correct)"
     )
@@ -212,7 +208,7 @@ def session_of(study: Study, participant_id: str) -> Session | None:
 @functools.cache
 def _assignments_query(vendor: str, with_item: bool, limit: bool, for_update: bool) -> tuple[str, list[_Columns]]:
     columns = [_Columns(Assignment, "a"), _Columns(Item, "i"), _Columns(Stimulus, "f"), _Columns(Stimulus, "g")]
-    where = f"({_PENDING}) OR a.item_id = %s" if with_item else _PENDING
+    where = f"({rules.pending_sql('a')}) OR a.item_id = %s" if with_item else rules.pending_sql("a")
     order = "CASE WHEN a.item_id = %s THEN 0 ELSE 1 END, a.position" if with_item else "a.position"
     sql = (
         f"SELECT {', '.join(c.sql for c in columns)} FROM {_table(Assignment)} a "
@@ -295,7 +291,7 @@ def _record_statement(vendor: str) -> tuple[str, list]:
     complete, swapped = _column(Item, "complete_ratings"), _column(Item, "complete_swapped")
     sql = (
         f"WITH answered AS (UPDATE {assignment} SET {answered} = %s WHERE {pk} = %s "
-        f"AND {answered} IS NULL AND NOT {_column(Assignment, 'withdrawn')} RETURNING {pk}), "
+        f"AND {rules.pending_sql(None)} RETURNING {pk}), "
         f"stored AS (INSERT INTO {_table(Response)} ({columns}) SELECT {values} FROM answered RETURNING {pk}), "
         f"counted AS (UPDATE {item} SET {complete} = {complete} + 1, {swapped} = {swapped} + %s "
         f"FROM answered WHERE {item}.{pk} = %s AND %s), "
@@ -310,11 +306,8 @@ def _record_statement(vendor: str) -> tuple[str, list]:
 def _answer_statements(vendor: str) -> tuple[str, str]:
     """The guarded writes of :func:`record_answer`, one by one (SQLite)."""
     assignment, answered, served = _table(Assignment), _column(Assignment, "answered"), _column(Assignment, "served")
-    withdrawn, pk = _column(Assignment, "withdrawn"), connection.ops.quote_name("id")
-    answer = (
-        f"UPDATE {assignment} SET {answered} = %s WHERE {pk} = %s "
-        f"AND {answered} IS NULL AND NOT {withdrawn} RETURNING {pk}"
-    )
+    pk = connection.ops.quote_name("id")
+    answer = f"UPDATE {assignment} SET {answered} = %s WHERE {pk} = %s AND {rules.pending_sql(None)} RETURNING {pk}"
     serve = f"UPDATE {assignment} SET {served} = %s WHERE {pk} = %s AND {served} IS NULL"
     return answer, serve
 
@@ -370,10 +363,8 @@ def _fill_queries(vendor: str, excluding: bool) -> tuple[str, str]:
     reserved = (
         "SELECT a.item_id, COUNT(*), SUM(CASE WHEN a.swapped THEN 1 ELSE 0 END) "
         f"FROM {_table(Assignment)} a INNER JOIN {_table(Session)} s ON s.id = a.session_id "
-        # The status as a literal: a prepared statement's generic plan could not otherwise use
-        # the partial index of live sessions, whose condition it is.
-        f"WHERE s.study_id = %s AND s.status = '{Session.Status.ACTIVE.value}' AND s.last_seen > %s "
-        f"AND {_PENDING}{' AND a.session_id <> %s' if excluding else ''} GROUP BY a.item_id"
+        f"WHERE s.study_id = %s AND {rules.live_session_sql('s')} "
+        f"AND {rules.pending_sql('a')}{' AND a.session_id <> %s' if excluding else ''} GROUP BY a.item_id"
     )
     items = (
         f"SELECT id, target_ratings, complete_ratings, complete_swapped FROM {_table(Item)} "

@@ -9,7 +9,7 @@ from django.urls import reverse
 
 from evalsite.participation import rows
 from evalsite.participation.models import Assignment, Session
-from evalsite.studies.models import Item
+from evalsite.studies.models import Item, Study
 from evalsite.tasks import kind_of
 
 
@@ -18,6 +18,11 @@ def session_by_token(token: str) -> Session | None:
     if "\x00" in token or len(token) > 64:  # never a token; PostgreSQL refuses NUL in text
         return None
     return rows.session_by_token(token)
+
+
+def study_by_slug(slug: str) -> Study | None:
+    """The study with this slug, or None."""
+    return rows.study_by_slug(slug)
 
 
 def progress(session: Session) -> dict:

@@ -19,7 +19,7 @@ from django.utils import timezone
 
 from evalsite.core.errors import BadRequest, Conflict, NotFound
 from evalsite.participation import assignment as alloc
-from evalsite.participation import rows
+from evalsite.participation import rows, rules
 from evalsite.participation.models import Assignment, PlaybackEvent, Response, Session
 from evalsite.studies.models import Item, Study
 from evalsite.tasks import kind_of
@@ -157,7 +157,7 @@ def _reclaim(session: Session, study: Study, now: dt.datetime) -> None:
     if not _lapsed(session, now):
         return
     pending = session.assignments.select_related("item", "session__study").filter(
-        answered__isnull=True, withdrawn=False, item__role=Item.Role.TEST
+        rules.pending_q(), item__role=Item.Role.TEST
     )
     for assignment in pending.order_by("position"):
         if not alloc.has_room(assignment, now):
@@ -428,7 +428,7 @@ def session_complete(*, session: Session, now: dt.datetime | None = None) -> Com
 
 def _take_back_ratings(session: Session) -> None:
     """A session that failed its attention checks stops counting: its items have room again."""
-    rated = session.assignments.filter(answered__isnull=False, withdrawn=False, item__role=Item.Role.TEST)
+    rated = session.assignments.filter(rules.answered_q(), item__role=Item.Role.TEST)
     for item_id, swapped in rated.values_list("item_id", "swapped"):
         Item.objects.filter(pk=item_id).update(
             complete_ratings=F("complete_ratings") - 1, complete_swapped=F("complete_swapped") - int(swapped)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from django import forms
 from django.contrib import admin
-from django.db.models import Count, Q
+from django.db.models import Count, Q, Sum
 from django.urls import reverse
 from django.utils.html import format_html
 
@@ -117,9 +117,9 @@ class ItemInline(admin.TabularInline):
 
     @admin.display(description="complete ratings")
     def complete(self, obj):
-        if not obj.pk:
-            return "-"
-        return obj.assignments.filter(answered__isnull=False, withdrawn=False).count()
+        # The counter the participation services keep with every answer (answers of sessions
+        # that failed their attention checks taken back), as the assignment of items reads it.
+        return obj.complete_ratings if obj.pk else "-"
 
 
 @admin.register(Study)
@@ -170,13 +170,10 @@ class StudyAdmin(admin.ModelAdmin):
 
     @admin.display(description="complete ratings / target")
     def ratings(self, obj):
-        from evalsite.participation.models import Assignment
-
-        done = Assignment.objects.filter(
-            item__study=obj, item__role=Item.Role.TEST, answered__isnull=False, withdrawn=False
-        ).count()
-        target = sum(obj.items.filter(role=Item.Role.TEST).values_list("target_ratings", flat=True))
-        return f"{done} / {target}"
+        totals = obj.items.filter(role=Item.Role.TEST).aggregate(
+            done=Sum("complete_ratings"), target=Sum("target_ratings")
+        )
+        return f"{totals['done'] or 0} / {totals['target'] or 0}"
 
     @admin.display(description="links")
     def link(self, obj):

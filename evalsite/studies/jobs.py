@@ -65,7 +65,7 @@ def voice_for(system: System):
         return Path(system.voice)
     from synthesis.defaults import ensure_default_voice
 
-    return ensure_default_voice(show_progress=False)
+    return ensure_default_voice()
 
 
 def stimulus_exists(*, system: System, sentence: Sentence, emotion: str, modality: str) -> bool:

@@ -164,7 +164,7 @@ class AAM:
                 clip_kind = "rotation" if name == "pose" else "blink"
                 raise ValueError(
                     f"a {self.kind} model needs the corpus's {clip_kind} clip for its {name} modes: build it from "
-                    "a corpus that has one, or use --kind base"
+                    "a corpus that has one, or use kind='base'"
                 )
             clip_shapes, clip_apps = self._normalise(clip)
             s_clip = clip_shapes - self.mean_shape_.ravel()

@@ -9,7 +9,7 @@ import numpy as np
 
 from synthesis.aam.procrustes import apply, generalised_procrustes, similarity
 from synthesis.corpus import Corpus
-from synthesis.errors import UsageError
+from synthesis.errors import ArgumentError, UsageError
 
 
 @dataclass
@@ -56,7 +56,7 @@ class TrainingSet:
         than drawn at random. Only ``train`` clips are used.
         """
         if n_frames < 6:
-            raise UsageError(f"--train-frames {n_frames} must be >= 6 (one per emotion)")
+            raise ArgumentError("n_frames", n_frames, "must be >= 6 (one per emotion)")
         face = corpus.face_points
         speech = corpus.clips("speech", "train")
         if not speech:
@@ -101,19 +101,20 @@ class TrainingSet:
         return cls(frames, None, None, scheme.groups, face, extension)
 
     @classmethod
-    def from_images(cls, directory) -> TrainingSet:
-        """Image files (PNG or JPEG) with an iBUG ``.pts`` file of the same name beside each."""
+    def from_images(cls, images) -> TrainingSet:
+        """The image files (PNG or JPEG) of the directory ``images``, with an iBUG ``.pts`` file
+        of the same name beside each."""
         import cv2
 
         from synthesis.pointsets import check_point_counts, read_pts
 
-        directory = Path(directory)
+        directory = Path(images)
         if not directory.is_dir():
-            raise UsageError(f"--images {str(directory)!r} is not a directory")
+            raise ArgumentError("images", str(directory), "is not a directory")
         paths = sorted(p for p in directory.iterdir() if p.suffix.lower() in IMAGE_SUFFIXES)
         if not paths:
-            raise UsageError(f"--images {str(directory)!r} holds no .png or .jpg images")
-        images, shapes = [], {}
+            raise ArgumentError("images", str(directory), "holds no .png or .jpg images")
+        pixels, shapes = [], {}
         for path in paths:
             pts = path.with_suffix(".pts")
             if not pts.is_file():
@@ -121,14 +122,14 @@ class TrainingSet:
             image = cv2.imread(str(path), cv2.IMREAD_COLOR)
             if image is None:
                 raise UsageError(f"{path} cannot be read as an image")
-            images.append(cv2.cvtColor(image, cv2.COLOR_BGR2RGB))
+            pixels.append(cv2.cvtColor(image, cv2.COLOR_BGR2RGB))
             shapes[pts.name] = read_pts(pts)
         scheme = check_point_counts(shapes, str(directory))
-        for (name, points), image in zip(shapes.items(), images, strict=True):
+        for (name, points), image in zip(shapes.items(), pixels, strict=True):
             height, width = image.shape[:2]
             if points.min() < -0.5 or points[:, 0].max() > width - 0.5 or points[:, 1].max() > height - 0.5:
                 raise UsageError(f"{name} has points outside its {width}x{height} image")
-        return cls.from_labelled(images, list(shapes.values()), scheme)
+        return cls.from_labelled(pixels, list(shapes.values()), scheme)
 
 
 IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg")

@@ -17,7 +17,7 @@ from synthesis import EMOTIONS, __version__
 from synthesis.actor.render import ActorRenderer, FrameControls
 from synthesis.actor.sentences import load_sentences
 from synthesis.actor.sessions import ClipScript, blink_script, rotation_script, speech_script
-from synthesis.errors import UsageError
+from synthesis.errors import ArgumentError
 from synthesis.files import check_new_directory, staged_directory
 from synthesis.media import VideoWriter, write_wav
 
@@ -37,17 +37,17 @@ class CorpusPlan:
         """Held-out test sentences are the same in every emotion (so a recognition study compares
         like with like); training sentences differ between emotions where the list allows."""
         if sentences_per_emotion < 1:
-            raise UsageError(f"--sentences-per-emotion {sentences_per_emotion} must be >= 1")
+            raise ArgumentError("sentences_per_emotion", sentences_per_emotion, "must be >= 1")
         if not 0 <= test_fraction < 1:
-            raise UsageError(f"--test-fraction {test_fraction} must be in [0, 1)")
+            raise ArgumentError("test_fraction", test_fraction, "must be in [0, 1)")
         n_test = int(round(sentences_per_emotion * test_fraction))
         if sentences_per_emotion >= 2 and test_fraction > 0:
             n_test = max(n_test, 1)
         n_test = min(n_test, sentences_per_emotion - 1) if sentences_per_emotion > 1 else 0
         n_train = sentences_per_emotion - n_test
         if n_test + n_train > len(sentence_list):
-            raise UsageError(
-                f"--sentences-per-emotion {sentences_per_emotion} exceeds the {len(sentence_list)} shipped sentences"
+            raise ArgumentError(
+                "sentences_per_emotion", sentences_per_emotion, f"exceeds the {len(sentence_list)} shipped sentences"
             )
         test, pool = sentence_list[:n_test], sentence_list[n_test:]
         rows = []
@@ -173,9 +173,9 @@ def record_corpus(
         The corpus.json content.
     """
     if size < 64 or size % 2:
-        raise UsageError(f"--size {size} must be an even number >= 64")
+        raise ArgumentError("size", size, "must be an even number >= 64")
     if not 1 <= fps <= 120:
-        raise UsageError(f"--fps {fps} must be between 1 and 120")
+        raise ArgumentError("fps", fps, "must be between 1 and 120")
     out = Path(out)
     check_new_directory(out)
     plan = CorpusPlan.build(sentences_per_emotion, test_fraction, load_sentences())

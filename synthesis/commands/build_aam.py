@@ -7,6 +7,9 @@ from pathlib import Path
 
 from synthesis.aam.model import KINDS
 
+# Library arguments whose flags are named otherwise (synthesis/cli.py).
+ARGUMENT_FLAGS = {"n_frames": "--train-frames"}
+
 
 def add_parser(subparsers, name: str) -> None:
     parser = subparsers.add_parser(

@@ -8,6 +8,9 @@ from pathlib import Path
 from synthesis.aam.model import KINDS
 from synthesis.commands.progress import frame_bar
 
+# Library arguments whose flags are named otherwise (synthesis/cli.py).
+ARGUMENT_FLAGS = {"n_frames": "--train-frames"}
+
 
 def add_parser(subparsers, name: str) -> None:
     parser = subparsers.add_parser(

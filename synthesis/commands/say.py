@@ -77,9 +77,11 @@ def run(args: argparse.Namespace) -> int:
     from synthesis.voice import Synthesizer
 
     if args.voice is None:
+        from synthesis.commands.progress import CountBar, frame_bar
         from synthesis.defaults import ensure_default_voice
 
-        voice_dir = ensure_default_voice()
+        with CountBar("training the default voice", "step") as training:
+            voice_dir = ensure_default_voice(recording=frame_bar("recording the default actor"), training=training)
     else:
         voice_dir = args.voice
     synthesizer = Synthesizer(voice_dir)

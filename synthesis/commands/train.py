@@ -5,6 +5,9 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+# Library arguments whose flags are named otherwise (synthesis/cli.py).
+ARGUMENT_FLAGS = {"mdl_factor": "--mdl"}
+
 
 def add_parser(subparsers, name: str) -> None:
     parser = subparsers.add_parser(
@@ -34,11 +37,11 @@ def add_parser(subparsers, name: str) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from synthesis import EMOTIONS
+    from synthesis.commands.progress import CountBar
     from synthesis.voice import train_voice
 
-    voice = train_voice(
-        args.corpus, args.aam, args.output, realign=args.realign, mdl_factor=args.mdl, show_progress=True
-    )
+    with CountBar("training", "step") as bar:
+        voice = train_voice(args.corpus, args.aam, args.output, realign=args.realign, mdl_factor=args.mdl, progress=bar)
     info = voice.info
     print(
         f"wrote {args.output}: {info['sentences']} sentences, {info['phones']} phones, {info['leaves']} leaves, "

@@ -11,7 +11,7 @@ from __future__ import annotations
 import difflib
 from dataclasses import dataclass
 
-from synthesis.actor.articulation import normalise_phone, phone_class
+from synthesis.frontend.phones import normalise_phone, phone_class
 
 VOWEL_CLASSES = {
     "open",

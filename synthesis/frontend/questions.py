@@ -9,8 +9,8 @@ from functools import cache
 
 import numpy as np
 
-from synthesis.actor.articulation import DIPHTHONGS, phone_class
 from synthesis.frontend.labels import OUTSIDE, PAUSE, Context
+from synthesis.frontend.phones import DIPHTHONGS, phone_class
 
 # Phonetic classes over espeak-ng's English phone names (stress and variant digits removed).
 PHONETIC = {

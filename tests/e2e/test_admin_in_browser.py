@@ -5,6 +5,7 @@ import pytest
 pytestmark = [pytest.mark.browser, pytest.mark.django_db(transaction=True)]
 
 
+@pytest.mark.slow
 def test_staff_signs_in_to_admin(page, live_server, django_user_model, screenshot_dir):
     django_user_model.objects.create_user("curator", password="a-long-test-password", is_staff=True)
     page.goto(f"{live_server.url}/admin/login/")

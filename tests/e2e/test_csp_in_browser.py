@@ -9,6 +9,7 @@ from tests.evalsite.factories import add_stimuli, create_study
 pytestmark = [pytest.mark.browser, pytest.mark.django_db(transaction=True)]
 
 
+@pytest.mark.slow
 def test_participant_page_runs_under_the_policy(browser, live_server, clip_library, media_root):
     add_stimuli(clip_library, systems=["full"], sentences=["s1"], emotions=["sad"], seconds=1.0)
     study = create_study(kind="realism", systems=["full"], sentences=["s1"], emotions=["sad"])

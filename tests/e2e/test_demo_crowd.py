@@ -13,6 +13,7 @@ from tests.evalsite.factories import add_stimuli, create_study
 pytestmark = pytest.mark.django_db(transaction=True)
 
 
+@pytest.mark.slow
 def test_demo_crowd_fills_a_study_over_http(live_server, clip_library, media_root):
     add_stimuli(clip_library, systems=["full", "original"], sentences=["s1"], emotions=["sad"], seconds=0.2)
     study = create_study(

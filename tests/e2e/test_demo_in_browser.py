@@ -21,6 +21,7 @@ def demo(small_corpus, small_voice, media_root):
     return made, demo_studies(made["sentences"])
 
 
+@pytest.mark.slow
 def test_the_demo_builds_the_three_studies_and_a_participant_finishes_one(demo, page, live_server, screenshot_dir):
     made, studies = demo
     by_slug = {s.slug: s for s in studies}

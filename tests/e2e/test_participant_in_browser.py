@@ -39,6 +39,7 @@ def enter(page, live_server, study, pid="p-browser"):
     page.wait_for_selector("#task:not([hidden])")
 
 
+@pytest.mark.slow
 def test_preference_by_clicking(page, live_server, clip_library, media_root, screenshot_dir):
     add_stimuli(clip_library, systems=["base", "full"], sentences=["s1", "s2"], emotions=["happy"], seconds=1.0)
     study = create_study(
@@ -68,6 +69,7 @@ def test_preference_by_clicking(page, live_server, clip_library, media_root, scr
     assert set(Response.objects.values_list("answer", flat=True)) == {"right"}
 
 
+@pytest.mark.slow
 def test_realism_with_keyboard_and_generic_redirect(page, live_server, clip_library, media_root, screenshot_dir):
     add_stimuli(clip_library, systems=["full", "original"], sentences=["s1"], emotions=["neutral"], seconds=1.0)
     study = create_study(
@@ -100,6 +102,7 @@ def test_realism_with_keyboard_and_generic_redirect(page, live_server, clip_libr
     assert sorted(Response.objects.values_list("answer", flat=True)) == ["4", "4"]
 
 
+@pytest.mark.slow
 def test_emotion_recognition_audio_and_video(page, live_server, clip_library, media_root, screenshot_dir):
     add_stimuli(
         clip_library,
@@ -138,6 +141,7 @@ def test_consent_page_and_declining(page, live_server, clip_library, media_root,
     assert Session.objects.get(participant_id="shy").status == Session.Status.NO_CONSENT
 
 
+@pytest.mark.slow
 def test_a_reload_resumes_the_session(page, live_server, clip_library, media_root):
     add_stimuli(clip_library, systems=["full"], sentences=["s1", "s2"], emotions=["sad"], seconds=1.0)
     study = create_study(kind="realism", systems=["full"], sentences=["s1", "s2"], emotions=["sad"])

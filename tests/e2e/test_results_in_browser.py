@@ -27,6 +27,7 @@ def figures_loaded(page) -> bool:
     )
 
 
+@pytest.mark.slow
 def test_emotion_results_page(page, live_server, django_user_model, screenshot_dir):
     bare_stimuli(systems=["regions"], sentences=["a", "b", "c"], emotions=EMOTIONS, modalities=["av", "video", "audio"])
     study = create_study(
@@ -56,6 +57,7 @@ def test_emotion_results_page(page, live_server, django_user_model, screenshot_d
     page.screenshot(path=str(screenshot_dir / "results-emotion.png"), full_page=True)
 
 
+@pytest.mark.slow
 def test_preference_and_realism_results_pages(page, live_server, django_user_model, screenshot_dir):
     systems = ["base", "decomp", "regions", "full"]
     bare_stimuli(systems=systems, sentences=["a", "b"], emotions=["happy", "angry"], modalities=["video"])

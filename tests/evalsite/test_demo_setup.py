@@ -7,6 +7,7 @@ import pytest
 from tests.evalsite.helpers import ROOT, manage
 
 
+@pytest.mark.slow
 def test_demo_setup_creates_admin_once_and_prints_urls(tmp_path):
     env = {"EVALSITE_VAR_DIR": str(tmp_path), "DJANGO_HTTPS": "0"}
     first = manage("demo_setup", env=env)
@@ -84,6 +85,7 @@ def test_site_serves_admin_login_and_healthz_under_gunicorn(tmp_path, unused_tcp
         server.wait(timeout=10)
 
 
+@pytest.mark.slow
 @pytest.mark.django_db
 def test_demo_build_is_idempotent(small_corpus, small_voice, media_root):
     from evalsite.demo.build import demo_stimuli, demo_studies

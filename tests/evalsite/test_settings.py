@@ -14,6 +14,7 @@ PRODUCTION = {
 }
 
 
+@pytest.mark.slow
 def test_check_deploy_with_production_variables_is_clean(tmp_path):
     result = manage(
         "check", "--deploy", "--fail-level", "WARNING", env={**PRODUCTION, "EVALSITE_VAR_DIR": str(tmp_path)}
@@ -23,6 +24,7 @@ def test_check_deploy_with_production_variables_is_clean(tmp_path):
     assert "no issues" in result.stdout
 
 
+@pytest.mark.slow
 def test_check_deploy_warns_about_debug(tmp_path):
     """The check above could fail: with DEBUG on, Django's deploy check complains."""
     result = manage("check", "--deploy", env={**PRODUCTION, "DJANGO_DEBUG": "1", "EVALSITE_VAR_DIR": str(tmp_path)})

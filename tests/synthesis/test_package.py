@@ -5,6 +5,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parents[2]
 
 # A meta-path hook that makes every import of django fail, as on a machine without it.
@@ -36,6 +38,7 @@ def test_django_is_really_blocked():
     assert "blocked by the test" in result.stderr
 
 
+@pytest.mark.slow
 def test_every_synthesis_module_imports_without_django():
     result = run_python(
         "import synthesis, pkgutil, importlib\n"

@@ -13,6 +13,7 @@ def run(*args):
     return run_cli("record-corpus", *args, timeout=600)
 
 
+@pytest.mark.slow
 def test_records_a_corpus_with_preview_and_is_deterministic(tmp_path):
     first = run(tmp_path / "a", "--sentences-per-emotion", 1, "--size", 96, "--seed", 5, "--preview")
     assert first.returncode == 0, first.stderr

@@ -129,6 +129,7 @@ def test_say_bad_arguments(small_voice, tmp_path, args, fragment):
     assert list(tmp_path.iterdir()) == []
 
 
+@pytest.mark.slow
 def test_say_refuses_unsayable_text_and_missing_directories(small_voice, tmp_path):
     assert_usage_error(run("say", "   ", "--voice", small_voice, "-o", tmp_path / "x.mp4"), "empty")
     assert_usage_error(run("say", "?!", "--voice", small_voice, "-o", tmp_path / "x.mp4"), "pronounced")

@@ -16,6 +16,7 @@ from tests.evalsite.factories import bare_stimuli, create_study
 pytestmark = pytest.mark.django_db
 
 
+@pytest.mark.slow
 def test_binomial_power_by_simulation(rng):
     n, p = 80, 0.65
     draws = rng.binomial(n, p, 4000)

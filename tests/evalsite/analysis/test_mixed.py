@@ -59,6 +59,7 @@ def test_no_rater_variance_is_estimated_as_none(rng):
     assert_allclose(fit.beta, [y[system == 0].mean(), y[system == 1].mean()], atol=0.02)
 
 
+@pytest.mark.slow
 def test_system_effect_intervals_cover_about_95_percent(rng):
     """Simulated realism studies with rater and sentence effects: the share of the Wald 95%
     intervals of a system's effect that contain its true mean."""

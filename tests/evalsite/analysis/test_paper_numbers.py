@@ -36,6 +36,7 @@ def counts_for(percentages, total=600):
     raise AssertionError(f"no counts give {percentages}")
 
 
+@pytest.mark.slow
 def test_table_1_is_reproduced():
     systems = ["base", "decomp", "regions", "full", "original"]
     bare_stimuli(systems=systems, sentences=SENTENCES, emotions=EMOTIONS, modalities=["video"])

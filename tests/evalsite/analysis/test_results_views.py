@@ -152,6 +152,7 @@ def test_preference_raw_export_has_screen_positions(staff):
     assert result["by_emotion"]["happy"]["counts"]["first"] == 2
 
 
+@pytest.mark.slow
 def test_figures_are_png_and_svg(staff, emotion_study, realism_study):
     for study, names in (
         (emotion_study, ["confusion-av", "confusion-audio", "recognition"]),
@@ -182,6 +183,7 @@ def test_export_results_command(tmp_path, emotion_study):
     assert not list(tmp_path.glob(".*"))  # no staging files left behind
 
 
+@pytest.mark.slow
 def test_export_results_bad_input(tmp_path):
     from tests.evalsite.helpers import manage
 

@@ -39,6 +39,7 @@ def live_session(db):
     return services.session_start(study=study, participant_id="fuzzer", consent=True).session
 
 
+@pytest.mark.slow
 @schema.parametrize()
 @settings(max_examples=60, deadline=None, suppress_health_check=list(HealthCheck), derandomize=True)
 @pytest.mark.django_db

@@ -32,6 +32,7 @@ def test_data_urls_refuse_with_json_403(client, study, suffix):
     assert answer.status_code == 403 and answer.json()["error"] == "staff_only"
 
 
+@pytest.mark.slow
 def test_password_guessing_is_locked_out(django_user_model):
     django_user_model.objects.create_user("curator", password="the-right-password-1", is_staff=True)
     client = Client()
@@ -46,6 +47,7 @@ def test_password_guessing_is_locked_out(django_user_model):
     assert "_auth_user_id" not in client.session
 
 
+@pytest.mark.slow
 def test_a_correct_login_resets_the_count(django_user_model):
     django_user_model.objects.create_user("curator", password="the-right-password-1", is_staff=True)
     client = Client()

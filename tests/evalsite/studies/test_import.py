@@ -37,6 +37,7 @@ def manifest(tmp_path, rows):
     return path
 
 
+@pytest.mark.slow
 def test_videos_are_scaled_to_the_face_height(face_video, tmp_path, media_root):
     original = face_height(face_video)
     assert original is not None and original > 60
@@ -88,6 +89,7 @@ def test_no_face_no_scaling(tmp_path, media_root, clip_library):
         stimuli_import(rows=rows, face_px=200)
 
 
+@pytest.mark.slow
 def test_import_command(tmp_path, clip_library):
     (tmp_path / "a.wav").write_bytes(clip_library.clip("audio", 0.2).read_bytes())
     path = manifest(tmp_path, ["a.wav,published,s1,A sentence.,sad,audio"])
@@ -153,6 +155,7 @@ def mounted_stimuli(media_root):
         subprocess.run(["umount", "-l", str(where)], check=True)
 
 
+@pytest.mark.slow
 def test_a_read_only_media_directory_is_a_clear_error_and_leaves_nothing(tmp_path, clip_library, mounted_stimuli):
     (tmp_path / "ok.mp4").write_bytes(clip_library.clip("av", 0.2).read_bytes())
     rows = read_manifest(manifest(tmp_path, ["ok.mp4,sys,s1,Text.,happy,av"]))

@@ -92,6 +92,7 @@ def test_trapping_cards_show_the_answer_part_way_through(small_voice, media_root
     assert np.isfinite(audio.duration)
 
 
+@pytest.mark.slow
 def test_the_database_worker_runs_a_queued_job(small_voice, tmp_path):
     """The real path: the command queues a job in the database; `db_worker --batch` runs it."""
     env = {
@@ -132,6 +133,7 @@ def test_the_database_worker_runs_a_queued_job(small_voice, tmp_path):
     assert check.stdout.strip().splitlines()[-1].split() == ["done", "1", "1", "1"], check.stdout + check.stderr
 
 
+@pytest.mark.slow
 def test_synthesize_stimuli_refuses_bad_input_with_one_line(tmp_path):
     env = {"DATABASE_URL": f"sqlite:///{tmp_path / 'db.sqlite3'}", "DJANGO_SECRET_KEY": "k" * 50}
     assert manage("migrate", env=env).returncode == 0

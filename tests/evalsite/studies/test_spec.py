@@ -107,6 +107,7 @@ def test_trap_items_take_their_expected_answer_from_the_card(stimuli, clip_libra
         )
 
 
+@pytest.mark.slow
 def test_create_study_command(stimuli, tmp_path, settings):
     path = tmp_path / "spec.json"
     path.write_text(json.dumps(spec(ratings_per_item=10, items_per_participant=4)))
@@ -125,6 +126,7 @@ def test_create_study_command(stimuli, tmp_path, settings):
     assert len(result.stderr.strip().splitlines()) == 1
 
 
+@pytest.mark.slow
 def test_create_study_command_bad_json(tmp_path):
     path = tmp_path / "spec.json"
     path.write_text("{oops")

@@ -25,7 +25,11 @@ class LipSyncKind(TaskKind):
     choices = (Choice("sync", "In sync", "1"), Choice("off", "Out of sync", "2"))
     prompt = "Do the lips move in time with the speech?"
     instructions = "You will see a talking face. Say whether its lips move in time with its speech."
-    power_inputs = (PowerInput("rate", "Expected share in sync", "0.8"), PowerInput("half_width", "half-width", "0.1"), ALPHA)
+    power_inputs = (
+        PowerInput("rate", "Expected share in sync", "0.8"),
+        PowerInput("half_width", "half-width", "0.1"),
+        ALPHA,
+    )
     default_behaviour = {"in_sync": {}, "careless": 0.0}
 
     @property

@@ -11,6 +11,7 @@ from tests.synthesis.cli_helpers import assert_usage_error
 from tests.synthesis.cli_helpers import run_cli as run
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("kind", ["base", "full"])
 def test_build_aam_writes_a_loadable_model(small_corpus, tmp_path, kind):
     out = tmp_path / f"{kind}.npz"
@@ -22,6 +23,7 @@ def test_build_aam_writes_a_loadable_model(small_corpus, tmp_path, kind):
     assert [p.name for p in tmp_path.iterdir()] == [out.name]  # no temporary left behind
 
 
+@pytest.mark.slow
 def test_build_aam_with_fewer_modes(small_corpus, tmp_path):
     out = tmp_path / "small.npz"
     assert run("build-aam", small_corpus[0], "-o", out, "--kind", "decomp", "--modes", 6).returncode == 0
@@ -36,6 +38,7 @@ def test_build_aam_with_fewer_modes(small_corpus, tmp_path):
         (["--train-frames", "3"], "--train-frames 3"),
     ],
 )
+@pytest.mark.slow
 def test_build_aam_bad_options(small_corpus, tmp_path, args, fragment):
     assert_usage_error(run("build-aam", small_corpus[0], "-o", tmp_path / "m.npz", *args), fragment)
     assert list(tmp_path.iterdir()) == []
@@ -50,6 +53,7 @@ def test_build_aam_refuses_a_damaged_corpus_index(tmp_path):
     assert_usage_error(run("build-aam", tmp_path, "-o", tmp_path / "m.npz"), "not valid JSON")
 
 
+@pytest.mark.slow
 def test_reconstruction_writes_results_and_figures(small_corpus, tmp_path):
     out = tmp_path / "recon"
     result = run("reconstruction", small_corpus[0], "-o", out, "--max-modes", 7, "--train-frames", 30)
@@ -80,6 +84,7 @@ def test_reconstruction_bad_kinds(small_corpus, tmp_path):
     )
 
 
+@pytest.mark.slow
 def test_mode_pictures_differ_along_the_mode(small_corpus, tmp_path):
     out = tmp_path / "m.npz"
     assert run("build-aam", small_corpus[0], "-o", out, "--kind", "decomp", "--train-frames", 30).returncode == 0

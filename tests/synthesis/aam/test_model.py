@@ -65,6 +65,7 @@ def test_encode_of_a_training_frame_reconstructs_it_closely(models, training):
     assert np.linalg.norm(sampled - appearance, axis=1).mean() < 8  # RGB units
 
 
+@pytest.mark.slow
 def test_pose_modes_track_head_rotation_and_leave_the_mouth_alone(models, corpus):
     model = models["decomp"]
     params, truth = encode_clips(model, corpus, corpus.clips())
@@ -77,6 +78,7 @@ def test_pose_modes_track_head_rotation_and_leave_the_mouth_alone(models, corpus
     assert r_squared(base[:, :2], truth["yaw"]) < r_squared(params[:, :2], truth["yaw"])
 
 
+@pytest.mark.slow
 def test_blink_mode_tracks_the_eyelids(models, corpus):
     model = models["decomp"]
     params, truth = encode_clips(model, corpus, corpus.clips("blink"))

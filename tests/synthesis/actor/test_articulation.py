@@ -1,7 +1,8 @@
 import numpy as np
 import pytest
 
-from synthesis.actor.articulation import CONTROLS, normalise_phone, phone_class, viseme_curves
+from synthesis.actor.articulation import CONTROLS, viseme_curves
+from synthesis.frontend.phones import normalise_phone, phone_class
 
 FPS = 100.0
 JAW, ROUND, SPREAD, CLOSURE, TUCK = range(5)

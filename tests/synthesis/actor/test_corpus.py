@@ -124,6 +124,7 @@ def test_inner_lip_gap_grows_with_the_jaw_opening_curve(small_corpus):
     assert gaps[closure > 0.9].mean() < 0.3 * gaps[open_lips].mean()
 
 
+@pytest.mark.slow
 def test_landmarks_stay_on_the_face(small_corpus):
     root, corpus = small_corpus
     groups = corpus["point_groups"]
@@ -166,6 +167,7 @@ def test_emotions_have_measurably_different_statistics(small_corpus):
     assert stats["happy"][1] < stats["sad"][1] - 0.05  # happy corners are higher (smaller y)
 
 
+@pytest.mark.slow
 def test_one_seed_gives_identical_files(tmp_path):
     def digest(root):
         return {
@@ -185,11 +187,12 @@ def test_one_seed_gives_identical_files(tmp_path):
 
 def test_plan_refuses_impossible_requests():
     sentences = load_sentences()
-    with pytest.raises(UsageError, match="must be >= 1"):
+    # The library names its own arguments; the command line says --sentences-per-emotion.
+    with pytest.raises(UsageError, match=r"^sentences_per_emotion=0 must be >= 1$"):
         CorpusPlan.build(0, 0.2, sentences)
     with pytest.raises(UsageError, match="exceeds"):
         CorpusPlan.build(len(sentences) + 1, 0.2, sentences)
-    with pytest.raises(UsageError, match="test-fraction"):
+    with pytest.raises(UsageError, match=r"^test_fraction=1\.0 must be in"):
         CorpusPlan.build(5, 1.0, sentences)
 
 

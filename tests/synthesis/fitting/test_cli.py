@@ -32,6 +32,7 @@ def recording(small_corpus, tmp_path_factory):
     return root, clip, landmarks, labelled
 
 
+@pytest.mark.slow
 def test_track_builds_from_the_labelled_frames_and_tracks_the_rest(recording, tmp_path):
     root, clip, truth, labelled = recording
     out = tmp_path / "track.npz"
@@ -55,6 +56,7 @@ def test_track_builds_from_the_labelled_frames_and_tracks_the_rest(recording, tm
     assert [p.name for p in tmp_path.iterdir()] == ["track.npz"]  # no temporary file left
 
 
+@pytest.mark.slow
 def test_track_errors_name_the_problem(recording, tmp_path):
     root, _, truth, _ = recording
     out = tmp_path / "t.npz"
@@ -73,6 +75,7 @@ def test_track_errors_name_the_problem(recording, tmp_path):
     assert not out.exists()
 
 
+@pytest.mark.slow
 def test_track_refuses_a_video_without_the_face(recording, tmp_path):
     root, clip, _, labelled = recording
     # The labelled frames are the real ones, every other frame is blank: the face is never found.
@@ -89,6 +92,7 @@ def test_track_refuses_a_video_without_the_face(recording, tmp_path):
     assert not (tmp_path / "t.npz").exists()
 
 
+@pytest.mark.slow
 def test_import_recording_then_build_train_and_say(recording, tmp_path):
     root, clip, _, _ = recording
     corpus_dir = tmp_path / "mine"
@@ -127,6 +131,7 @@ def test_import_recording_then_build_train_and_say(recording, tmp_path):
     assert probe(tmp_path / "h.mp4")["video_codec"] == "h264"
 
 
+@pytest.mark.slow
 def test_import_recording_refusals_leave_the_corpus_as_it_was(recording, tmp_path):
     root = recording[0]
     out = tmp_path / "c"
@@ -151,6 +156,7 @@ def test_import_recording_refusals_leave_the_corpus_as_it_was(recording, tmp_pat
     assert not out.exists()
 
 
+@pytest.mark.slow
 def test_build_aam_from_labelled_images(recording, tmp_path):
     root, clip, truth, _ = recording
     from synthesis.media import read_video
@@ -189,6 +195,7 @@ IBUG_FROM_VTTS = (
 )
 
 
+@pytest.mark.slow
 def test_track_any_size_rate_and_format_with_68_point_labels(recording, tmp_path):
     """An MJPEG AVI of odd size at 30 fps, labelled in the iBUG 68-point scheme."""
     import imageio_ffmpeg

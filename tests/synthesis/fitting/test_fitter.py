@@ -56,6 +56,7 @@ def test_fit_residual_is_low_at_the_truth_and_high_far_from_it(small_model, smal
     assert at_truth < 8 < 20 < off
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("noise", [0.1])
 def test_held_out_frames_from_perturbed_starts_meet_the_accuracy_target(small_model, small_fitter, rng, noise):
     """Issue 6: <= 2% of the inter-ocular distance on >= 98% of frames of clips not built from."""

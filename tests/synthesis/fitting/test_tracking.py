@@ -26,6 +26,7 @@ def _errors(corpus, model, track, landmarks):
     )
 
 
+@pytest.mark.slow
 def test_held_out_sentences_are_tracked_without_reinitialisation(small_model, tracker, rng):
     """Issue 6: <= 2% IOD on >= 98% of frames, from a start perturbed by 10%, no re-initialisation."""
     corpus, _, model = small_model

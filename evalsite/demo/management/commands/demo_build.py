@@ -18,6 +18,7 @@ class Command(BaseCommand):
         parser.add_argument("--size", type=int, default=256, help="Frame size of the synthesized stimuli.")
 
     def handle(self, *args, size: int, **options):
+        from synthesis.commands.progress import CountBar, frame_bar
         from synthesis.corpus import Corpus
         from synthesis.defaults import default_corpus_dir, ensure_default_voice
 
@@ -25,7 +26,10 @@ class Command(BaseCommand):
         voices = {}
         for kind in AAM_KINDS:
             self.stdout.write(f"voice with the {kind} AAM ...")
-            voices[kind] = ensure_default_voice(show_progress=True, kind=kind)
+            with CountBar(f"training the {kind} voice", "step") as training:
+                voices[kind] = ensure_default_voice(
+                    kind, recording=frame_bar("recording the default actor"), training=training
+                )
         corpus_dir = default_corpus_dir()
         tests = Corpus.open(corpus_dir).clips(kind="speech", split="test")
         n_sentences = len({clip["text"] for clip in tests})

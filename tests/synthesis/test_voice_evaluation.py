@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from synthesis.actor.articulation import normalise_phone
+from synthesis import voice_evaluation as evaluation
 from synthesis.corpus import Corpus
-from synthesis.hmm import evaluation
+from synthesis.frontend.phones import normalise_phone
 from synthesis.hmm.training import clip_phones
 from synthesis.voice import load_voice
 
@@ -61,6 +61,7 @@ def _independent_baseline_params(voice, corpus, clip, points=evaluation.BASELINE
     return out
 
 
+@pytest.mark.slow
 def test_the_baseline_agrees_with_an_independent_computation(voice_and_corpus):
     voice, corpus = voice_and_corpus
     baseline = evaluation.PhoneMeanBaseline(voice, corpus)
@@ -68,6 +69,7 @@ def test_the_baseline_agrees_with_an_independent_computation(voice_and_corpus):
     assert_allclose(baseline.predict(corpus, clip), _independent_baseline_params(voice, corpus, clip), atol=1e-9)
 
 
+@pytest.mark.slow
 def test_the_report_compares_decoded_lips_with_the_recorded_landmarks(voice_and_corpus):
     voice, corpus = voice_and_corpus
     report = evaluation.trajectory_report(voice, corpus)

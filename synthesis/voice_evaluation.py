@@ -126,7 +126,7 @@ def _phone_span(phone, fps: float, n_frames: int) -> tuple[int, int]:
 
 
 def _base(name: str) -> str:
-    from synthesis.actor.articulation import normalise_phone
+    from synthesis.frontend.phones import normalise_phone
 
     return normalise_phone(name)
 
