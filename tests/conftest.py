@@ -6,6 +6,15 @@ import numpy as np
 import pytest
 
 
+@pytest.fixture(autouse=True)
+def _empty_cache():
+    """Computed results are cached by study id, and a rolled-back test's ids come round again."""
+    from django.core.cache import cache
+
+    cache.clear()
+    yield
+
+
 @pytest.fixture
 def rng() -> np.random.Generator:
     """A seeded generator, so that every numerical test is deterministic."""

@@ -22,17 +22,25 @@ DEFAULT_FILTERS = Filters()
 
 
 def results_build(
-    study: Study, filters: Filters = DEFAULT_FILTERS, *, ci_method: str = "wilson", seed: int = 0
+    study: Study,
+    filters: Filters = DEFAULT_FILTERS,
+    *,
+    ci_method: str = "wilson",
+    seed: int = 0,
+    options: dict | None = None,
 ) -> dict:
-    """The analysis of ``study`` as a JSON-ready dict (docs/results-format.md)."""
+    """The analysis of ``study`` as a JSON-ready dict (docs/results-format.md); ``options``: the
+    kind's analysis options (ValueError naming a bad one)."""
+    kind = kind_of(study)
+    options = kind.option_values(options)
     table = load_table(study, filters)
-    analysis = kind_of(study).analyse(table, ci_method=ci_method, rng=np.random.default_rng(seed))
+    analysis = kind.analyse(table, ci_method=ci_method, rng=np.random.default_rng(seed), options=options)
     return {
         "format_version": FORMAT_VERSION,
         "study": {"slug": study.slug, "title": study.title, "kind": study.kind},
         "generated": timezone.now().isoformat(timespec="seconds"),
         "filters": filters.describe(),
-        "options": {"ci_method": ci_method, "confidence": 0.95, "bootstrap_seed": seed},
+        "options": {"ci_method": ci_method, "confidence": 0.95, "bootstrap_seed": seed, **options},
         "n_responses": table.n,
         "n_participants": int(len(np.unique(table.session))) if table.n else 0,
         study.kind: analysis,

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import functools
 import json
+import math
 
 from django.contrib import admin
 from django.contrib.auth.views import redirect_to_login
@@ -13,7 +14,8 @@ from django.views.decorators.cache import never_cache
 from django.views.decorators.http import require_safe
 
 from evalsite.analysis import design, figures
-from evalsite.analysis.results import responses_csv, responses_json, results_build, results_csv
+from evalsite.analysis.cache import cached_results
+from evalsite.analysis.results import responses_csv, responses_json, results_csv
 from evalsite.analysis.table import Filters
 from evalsite.core.errors import BadRequest, Forbidden
 from evalsite.stats.inference import CI_METHODS
@@ -47,10 +49,19 @@ def _options(request) -> tuple[Filters, str]:
     return Filters(include_failed_attention=include == "1"), method
 
 
+def _kind_options(request, study: Study) -> dict:
+    """The kind's analysis options from the query string, defaults filled in (400 naming a bad one)."""
+    kind = kind_of(study)
+    try:
+        return kind.option_values({name: request.GET[name] for name in kind.analysis_options if name in request.GET})
+    except ValueError as error:
+        raise BadRequest(str(error), code="invalid_option") from None
+
+
 def _result(request, slug: str) -> tuple[Study, dict]:
     study = get_object_or_404(Study, slug=slug)
     filters, method = _options(request)
-    return study, results_build(study, filters, ci_method=method)
+    return study, cached_results(study, filters, ci_method=method, options=_kind_options(request, study))
 
 
 @staff_only
@@ -116,7 +127,17 @@ def figure(request, slug: str, name: str, fmt: str):
 
 
 def _power(kind, form: dict) -> tuple[dict | None, str]:
-    return kind.power({name: float(value) for name, value in form.items()})
+    """The kind's power calculation for the form's values; ValueError naming a value that is not
+    a finite number (the calculations check the ranges themselves)."""
+    values = {}
+    for name, text in form.items():
+        try:
+            values[name] = float(text)
+        except ValueError:
+            raise ValueError(f"{name}={text!r} is not a number") from None
+        if not math.isfinite(values[name]):
+            raise ValueError(f"{name}={text!r} must be a finite number")
+    return kind.power(values)
 
 
 @never_cache

@@ -91,7 +91,28 @@ def fleiss_kappa(counts: np.ndarray) -> float | None:
     return None if chance == 1 else float((agreement - chance) / (1 - chance))
 
 
-def davidson_fit(wins: np.ndarray, ties: np.ndarray) -> tuple[np.ndarray, float]:
+def _davidson_objective(x: np.ndarray, wins: np.ndarray, losses: np.ndarray, ties: np.ndarray, pairs) -> tuple:
+    """Davidson's negative log-likelihood and its gradient in x = (theta_2..theta_k, log nu),
+    theta_1 = 0; ``wins``, ``losses``, ``ties`` are per pair (i < j) of ``pairs``."""
+    i, j = pairs
+    k = len(x)
+    theta = np.concatenate([[0.0], x[: k - 1]])
+    log_nu = x[k - 1]
+    ti, tj = theta[i], theta[j]
+    middle = log_nu + (ti + tj) / 2
+    # log(pi_i + pi_j + nu sqrt(pi_i pi_j)) in a stable form.
+    log_denominator = np.logaddexp(np.logaddexp(ti, tj), middle)
+    ll = wins * (ti - log_denominator) + losses * (tj - log_denominator) + ties * (middle - log_denominator)
+    n = wins + losses + ties
+    tie_share = np.exp(middle - log_denominator)
+    d_i = wins + ties / 2 - n * (np.exp(ti - log_denominator) + tie_share / 2)
+    d_j = losses + ties / 2 - n * (np.exp(tj - log_denominator) + tie_share / 2)
+    gradient_theta = np.bincount(i, d_i, minlength=k) + np.bincount(j, d_j, minlength=k)
+    d_log_nu = (ties - n * tie_share).sum()
+    return -ll.sum(), -np.concatenate([gradient_theta[1:k], [d_log_nu]])
+
+
+def davidson_fit(wins: np.ndarray, ties: np.ndarray, *, start: np.ndarray | None = None) -> tuple[np.ndarray, float]:
     """Bradley-Terry strengths with ties (Davidson 1970) by maximum likelihood.
 
     Parameters
@@ -100,6 +121,8 @@ def davidson_fit(wins: np.ndarray, ties: np.ndarray) -> tuple[np.ndarray, float]
         ``wins[i, j]``: comparisons of i and j that i won.
     ties : ndarray of shape (k, k), symmetric
         ``ties[i, j]``: comparisons of i and j with no preference.
+    start : ndarray of shape (k,), optional
+        Log-strengths to start from (a bootstrap replicate starts from the point estimate).
 
     Returns
     -------
@@ -107,52 +130,18 @@ def davidson_fit(wins: np.ndarray, ties: np.ndarray) -> tuple[np.ndarray, float]
         Centred to mean zero; P(i beats j) = pi_i / (pi_i + pi_j + nu sqrt(pi_i pi_j)).
     nu : float
         The tie parameter.
+
+    The estimate exists only when the systems' "beat or tied" graph is strongly connected
+    (``davidson_ranking`` checks that first); the bounds only keep the optimiser finite.
     """
     wins, ties = np.asarray(wins, float), np.asarray(ties, float)
     k = len(wins)
-    upper = np.triu_indices(k, 1)
-
-    def negative_log_likelihood(x):
-        theta = np.concatenate([[0.0], x[: k - 1]])
-        log_nu = x[k - 1]
-        ti, tj = theta[upper[0]], theta[upper[1]]
-        # log(pi_i + pi_j + nu sqrt(pi_i pi_j)) in a stable form.
-        log_denominator = np.logaddexp(np.logaddexp(ti, tj), log_nu + (ti + tj) / 2)
-        w_ij, w_ji, t_ij = wins[upper], wins.T[upper], ties[upper]
-        ll = w_ij * (ti - log_denominator) + w_ji * (tj - log_denominator)
-        ll += t_ij * (log_nu + (ti + tj) / 2 - log_denominator)
-        return -ll.sum()
-
-    # Strengths are bounded so that a system that never lost (or never won) stays finite.
+    pairs = np.triu_indices(k, 1)
+    x0 = np.zeros(k)
+    if start is not None:
+        x0[: k - 1] = np.asarray(start)[1:] - np.asarray(start)[0]
+    args = (wins[pairs], wins.T[pairs], ties[pairs], pairs)
     bounds = [(-12, 12)] * (k - 1) + [(-12, 5)]
-    result = optimize.minimize(negative_log_likelihood, np.zeros(k), method="L-BFGS-B", bounds=bounds)
+    result = optimize.minimize(_davidson_objective, x0, args=args, jac=True, method="L-BFGS-B", bounds=bounds)
     theta = np.concatenate([[0.0], result.x[: k - 1]])
     return theta - theta.mean(), float(np.exp(result.x[k - 1]))
-
-
-def davidson_bootstrap(
-    wins: np.ndarray, ties: np.ndarray, *, n_boot: int = 200, rng: np.random.Generator, alpha: float = 0.05
-) -> dict:
-    """Strengths with percentile bootstrap intervals.
-
-    Each replicate resamples the comparisons of every pair of systems with replacement (a
-    multinomial draw over that pair's win / loss / tie counts), so the design's pairs keep their
-    sizes; the cost follows the number of pairs, not of responses.
-    """
-    wins, ties = np.asarray(wins, float), np.asarray(ties, float)
-    k = len(wins)
-    theta, nu = davidson_fit(wins, ties)
-    upper = np.triu_indices(k, 1)
-    observed = np.stack([wins[upper], wins.T[upper], ties[upper]], axis=1)  # (pairs, 3)
-    totals = observed.sum(axis=1)
-    shares = observed / np.where(totals > 0, totals, 1)[:, None]
-    draws = np.empty((n_boot, k))
-    for b in range(n_boot):
-        counts = np.array(
-            [rng.multinomial(int(n), p) if n else np.zeros(3) for n, p in zip(totals, shares, strict=True)]
-        )
-        w, t = np.zeros((k, k)), np.zeros((k, k))
-        w[upper], w.T[upper], t[upper] = counts[:, 0], counts[:, 1], counts[:, 2]
-        draws[b] = davidson_fit(w, t + t.T)[0]
-    low, high = np.quantile(draws, [alpha / 2, 1 - alpha / 2], axis=0)
-    return {"log_strength": theta, "ci_low": low, "ci_high": high, "nu": nu}

@@ -67,6 +67,9 @@ class TaskKind:
     counterbalanced: bool = False
     # Whether the results page offers a choice of interval method (Wilson or Clopper-Pearson).
     offers_ci_choice: bool = False
+    # The analysis' own options: name -> the values it takes, the first the default (the results
+    # pages and exports take them as query parameters, e.g. ``?ties=split``).
+    analysis_options: dict[str, tuple[str, ...]] = {}
     # The design page's inputs; ``power`` gets their values as floats.
     power_inputs: tuple[PowerInput, ...] = ()
     # The dry run's starting behaviour (the design page shows it as JSON).
@@ -117,9 +120,23 @@ class TaskKind:
 
     # ---- analysis
 
-    def analyse(self, table, *, rng: np.random.Generator, ci_method: str = "wilson", n_boot: int = 200) -> dict:
-        """The JSON-ready analysis of ``table`` (a ``ResponseTable`` of this kind's study)."""
+    def analyse(
+        self, table, *, rng: np.random.Generator, ci_method: str = "wilson", n_boot: int = 200, options=None
+    ) -> dict:
+        """The JSON-ready analysis of ``table`` (a ``ResponseTable`` of this kind's study);
+        ``options``: values of ``analysis_options`` (the defaults where missing)."""
         raise NotImplementedError
+
+    def option_values(self, given: dict | None) -> dict[str, str]:
+        """Every analysis option, given or default; ValueError naming an unknown value."""
+        given = given or {}
+        values = {}
+        for name, allowed in self.analysis_options.items():
+            value = given.get(name, allowed[0])
+            if value not in allowed:
+                raise ValueError(f"{name}={value!r} must be one of {', '.join(allowed)}")
+            values[name] = value
+        return values
 
     def csv_rows(self, result: dict) -> list[dict]:
         """``result`` (of ``analyse``) as the rows of results.csv."""

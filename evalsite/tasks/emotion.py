@@ -35,7 +35,9 @@ class EmotionKind(TaskKind):
 
     # ---- analysis
 
-    def analyse(self, table, *, rng: np.random.Generator, ci_method: str = "wilson", n_boot: int = 200) -> dict:
+    def analyse(
+        self, table, *, rng: np.random.Generator, ci_method: str = "wilson", n_boot: int = 200, options=None
+    ) -> dict:
         labels = list(EMOTIONS)
         k = len(labels)
         truth = np.array([labels.index(e) if e in labels else -1 for e in table.items.emotion], int)
@@ -170,6 +172,13 @@ def _confusion_rows(result: dict) -> list[dict]:
     return out
 
 
+def _condition_label(name: str) -> str:
+    """ "av" -> "video + audio"; "original/av" -> "original, video + audio"."""
+    system, _, condition = name.rpartition("/")
+    label = CONDITION_NAMES.get(condition, condition)
+    return f"{system}, {label}" if system else label
+
+
 def _confusion_figure(condition: dict, name: str):
     plt = plotting.pyplot()
     labels = condition["labels"]
@@ -193,9 +202,7 @@ def _confusion_figure(condition: dict, name: str):
     ax.set_xlabel("answer")
     ax.set_ylabel("true emotion")
     rec = condition["recognition"]
-    ax.set_title(
-        f"{CONDITION_NAMES.get(name, name)}: {100 * (rec['rate'] or 0):.0f}% recognised (n={rec['n']})", fontsize=10
-    )
+    ax.set_title(f"{_condition_label(name)}: {100 * (rec['rate'] or 0):.0f}% recognised (n={rec['n']})", fontsize=10)
     fig.colorbar(image, ax=ax, fraction=0.046, pad=0.04, label="% of row")
     return fig
 
@@ -205,7 +212,7 @@ def _recognition_figure(emotion: dict):
     conditions = list(emotion["conditions"])
     labels = emotion["conditions"][conditions[0]]["labels"]
     width = 0.8 / len(conditions)
-    fig, ax = plt.subplots(figsize=(7.5, 3.6))
+    fig, ax = plt.subplots(figsize=(7.5, 4.2))
     for c, name in enumerate(conditions):
         per = emotion["conditions"][name]["per_emotion"]
         rates = np.array([per[e]["rate"] or 0 for e in labels]) * 100
@@ -219,7 +226,7 @@ def _recognition_figure(emotion: dict):
             yerr=[low, high],
             capsize=2,
             color=plotting.SERIES[c % len(plotting.SERIES)],
-            label=CONDITION_NAMES.get(name, name),
+            label=_condition_label(name),
         )
     ax.axhline(
         100 * emotion["conditions"][conditions[0]]["chance"],
@@ -232,7 +239,10 @@ def _recognition_figure(emotion: dict):
     ax.set_ylim(0, 100)
     ax.set_ylabel("% recognised, 95% CI")
     ax.set_title("Recognition rate per emotion")
-    ax.legend(fontsize=8, ncols=2, frameon=False)
+    # Below the axes: inside, the legend covered the tallest bars.
+    ax.legend(
+        fontsize=8, ncols=min(4, len(conditions) + 1), frameon=False, loc="upper center", bbox_to_anchor=(0.5, -0.1)
+    )
     plotting.despine(ax)
     return fig
 

@@ -7,7 +7,9 @@ PALETTE = {"first": "#1f5fbf", "none": "#b8c0cc", "second": "#d9822b"}
 BAR = "#1f5fbf"
 INK = "#1d2330"
 MUTED = "#5b6475"
-SERIES = ["#1f5fbf", "#d9822b", "#5b8c5a", "#8c5a8c"]
+# Distinct colours for up to ten series (matplotlib's tab10, blue first), so that no two
+# conditions of a figure share one.
+SERIES = ["#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2", "#7f7f7f", "#bcbd22", "#17becf"]
 
 
 def pyplot():

@@ -8,8 +8,9 @@ exact binomial tests (Holm across pairs), per emotion too, and a Bradley-Terry-D
 from __future__ import annotations
 
 import numpy as np
+from scipy.stats import norm
 
-from evalsite.stats import inference
+from evalsite.stats import inference, ranking
 from evalsite.stats import power as sample_size
 from evalsite.tasks import plotting
 from evalsite.tasks.base import ALPHA, POWER, Choice, PowerInput, TaskKind, p_value, percent, rounded
@@ -39,6 +40,7 @@ class PreferenceKind(TaskKind):
         POWER,
     )
     default_behaviour = {"strengths": {}, "ties": 0.5, "careless": 0.05}
+    analysis_options = {"ties": ("omit", "split", "half")}
     results_template = "tasks/preference-results.html"
 
     def canonical(self, answer: str, *, swapped: bool) -> str:
@@ -78,7 +80,10 @@ class PreferenceKind(TaskKind):
         first, second, none = np.bincount(answers, minlength=3)[:3]
         return {"first": int(first), "second": int(second), "none": int(none)}
 
-    def analyse(self, table, *, rng: np.random.Generator, ci_method: str = "wilson", n_boot: int = 200) -> dict:
+    def analyse(
+        self, table, *, rng: np.random.Generator, ci_method: str = "wilson", n_boot: int = 200, options=None
+    ) -> dict:
+        ties = self.option_values(options)["ties"]
         emotions = np.array(table.items.emotion)
         pairs = []
         for (a, b), rows in self.pair_counts(table).items():
@@ -91,7 +96,7 @@ class PreferenceKind(TaskKind):
                 by_emotion[emotion] = {
                     "counts": c,
                     "percent": dict(zip(c, percent(np.array(list(c.values()))), strict=True)),
-                    "p_value": p_value(inference.binomial_p(c["first"], c["second"])),
+                    "p_value": pair_test(c, ties),
                 }
             pairs.append(
                 {
@@ -99,7 +104,7 @@ class PreferenceKind(TaskKind):
                     "n": int(len(rows)),
                     "counts": counts,
                     "percent": dict(zip(counts, percent(np.array(list(counts.values()))), strict=True)),
-                    "p_value": inference.binomial_p(counts["first"], counts["second"]),
+                    "p_value": pair_test(counts, ties),
                     "by_emotion": by_emotion,
                     # Order effects: how often the left-hand video won, whatever the system.
                     "left_chosen": int(
@@ -107,12 +112,25 @@ class PreferenceKind(TaskKind):
                     ),
                 }
             )
+        # Holm over each family a table reports: the pairs, and the pairs x emotions.
         for pair, p_holm in zip(pairs, inference.holm([p["p_value"] for p in pairs]), strict=True):
             pair["p_value"], pair["p_holm"] = p_value(pair["p_value"]), p_value(p_holm)
-        return {"pairs": pairs, "ranking": self.ranking(pairs, rng=rng, n_boot=n_boot)}
+        cells = [cell for pair in pairs for cell in pair["by_emotion"].values()]
+        for cell, p_holm in zip(cells, inference.holm([c["p_value"] for c in cells]), strict=True):
+            cell["p_value"], cell["p_holm"] = p_value(cell["p_value"]), p_value(p_holm)
+        return {
+            "pairs": pairs,
+            "ties": {"mode": ties, "test": TIE_TESTS[ties]},
+            "multiple_comparisons": {
+                "pairs": f"Holm over the {len(pairs)} pairs",
+                "by_emotion": f"Holm over the {sum(c['p_value'] is not None for c in cells)} pair x emotion tests",
+            },
+            "ranking": self.ranking(pairs, rng=rng, n_boot=n_boot),
+        }
 
     def ranking(self, pairs: list[dict], *, rng: np.random.Generator, n_boot: int) -> dict | None:
-        """Bradley-Terry-Davidson strengths with bootstrap 95% intervals (three systems or more)."""
+        """Bradley-Terry-Davidson strengths with bootstrap 95% intervals (three systems or more),
+        with what cannot be estimated said so (``evalsite.stats.ranking``)."""
         systems = sorted({s for p in pairs for s in p["systems"]})
         if len(systems) < 3:
             return None
@@ -124,21 +142,35 @@ class PreferenceKind(TaskKind):
             wins[j, i] += p["counts"]["second"]
             ties[i, j] += p["counts"]["none"]
             ties[j, i] += p["counts"]["none"]
-        fit = inference.davidson_bootstrap(wins, ties, n_boot=n_boot, rng=rng)
-        order = np.argsort(-fit["log_strength"])
-        return {
+        fit = ranking.davidson_ranking(wins, ties, n_boot=n_boot, rng=rng)
+        several_parts = len(fit["tie_parameter"]) > 1
+
+        def order(row):  # part by part, best first: unbounded above, the estimates, then the rest
+            group = 0 if row["unbounded"] == "above" else 1 if row["log_strength"] is not None else 2
+            return (row["part"], group, -(row["log_strength"] or 0.0))
+
+        rows = []
+        for row in sorted(fit["rows"], key=order):
+            out = {
+                "system": systems[row["index"]],
+                "log_strength": rounded(row["log_strength"]),
+                "ci": [rounded(row["ci"][0]), rounded(row["ci"][1])],
+            }
+            if row["unbounded"]:
+                out["unbounded"] = row["unbounded"]
+            if several_parts:
+                out["part"] = row["part"] + 1
+            rows.append(out)
+        ties_fitted = [rounded(nu) for nu in fit["tie_parameter"]]
+        result = {
             "model": "Bradley-Terry with ties (Davidson 1970); log-strengths centred on zero",
-            "systems": [
-                {
-                    "system": systems[i],
-                    "log_strength": rounded(fit["log_strength"][i]),
-                    "ci": [rounded(fit["ci_low"][i]), rounded(fit["ci_high"][i])],
-                }
-                for i in order
-            ],
-            "tie_parameter": rounded(fit["nu"]),
+            "systems": rows,
+            "tie_parameter": ties_fitted if several_parts else (ties_fitted[0] if ties_fitted else None),
             "bootstrap_replicates": n_boot,
         }
+        if fit["notes"]:
+            result["notes"] = fit["notes"]
+        return result
 
     def csv_rows(self, result: dict) -> list[dict]:
         rows = []
@@ -157,6 +189,9 @@ class PreferenceKind(TaskKind):
                     }
                 )
         return rows
+
+    def results_context(self, result: dict) -> dict:
+        return {"tie_modes": self.analysis_options["ties"]}
 
     def figures(self, result: dict) -> dict:
         return {"preference": lambda: _preference_figure(result)} if result["pairs"] else {}
@@ -178,6 +213,28 @@ class PreferenceKind(TaskKind):
             values["split"], tie_share=values["tie_share"], alpha=values["alpha"], power=values["power"]
         )
         return result, "Votes per pair of systems, exact two-sided binomial test of the decisive votes."
+
+
+TIE_TESTS = {
+    "omit": "exact two-sided binomial test of the first system's votes against the second's; ties left out",
+    "split": "ties shared out evenly between the two systems (an odd one left out), then the exact binomial test",
+    "half": "each tie counts as half a vote for each system; two-sided z test of that share against 0.5 with "
+    "variance 0.25 / n (conservative: a tie varies less than a vote)",
+}
+
+
+def pair_test(counts: dict, ties: str) -> float | None:
+    """The two-sided p-value of one pair's (or cell's) votes under the ``ties`` rule; None without votes."""
+    first, second, none = counts["first"], counts["second"], counts["none"]
+    if ties == "split":
+        return inference.binomial_p(first + none // 2, second + none // 2)
+    if ties == "half":
+        n = first + second + none
+        if n == 0:
+            return None
+        share = (first + none / 2) / n
+        return float(2 * norm.sf(abs(share - 0.5) / np.sqrt(0.25 / n)))
+    return inference.binomial_p(first, second)
 
 
 def _stars(p_holm: float | None) -> str:

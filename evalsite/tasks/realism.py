@@ -44,7 +44,9 @@ class RealismKind(TaskKind):
 
     # ---- analysis
 
-    def analyse(self, table, *, rng: np.random.Generator, ci_method: str = "wilson", n_boot: int = 200) -> dict:
+    def analyse(
+        self, table, *, rng: np.random.Generator, ci_method: str = "wilson", n_boot: int = 200, options=None
+    ) -> dict:
         scores = table.answer + 1  # answers "1".."5" are codes 0..4
         system = np.array(table.items.first_system)[table.item] if table.n else np.array([], str)
         systems = {}
@@ -60,6 +62,9 @@ class RealismKind(TaskKind):
             return None
         _, rater = np.unique(table.session, return_inverse=True)
         _, sentence = np.unique(np.array(table.items.sentence)[table.item], return_inverse=True)
+        n_raters, n_sentences = int(rater.max()) + 1, int(sentence.max()) + 1
+        if n_raters < 2 or n_sentences < 2:
+            return self.unidentified(scores, system, names, n_raters, n_sentences)
         design = (system[:, None] == np.array(names)[None, :]).astype(float)
         fit = fit_crossed(scores.astype(float), design, rater, sentence)
         se = np.sqrt(np.diag(fit.cov_beta))
@@ -88,8 +93,27 @@ class RealismKind(TaskKind):
                 "sentence": rounded(fit.var_sentence),
                 "residual": rounded(fit.sigma2),
             },
-            "n_raters": int(rater.max()) + 1,
-            "n_sentences": int(sentence.max()) + 1,
+            "n_raters": n_raters,
+            "n_sentences": n_sentences,
+        }
+
+    def unidentified(self, scores, system, names, n_raters: int, n_sentences: int) -> dict:
+        """With one rater (or one sentence) that variance component is not identified: the model
+        is not fitted, and the system effects are the t intervals of the means, said so."""
+        missing = "rater" if n_raters < 2 else "sentence"
+        effects = {}
+        for name in names:
+            summary = inference.mean_ci(scores[system == name])
+            effects[name] = {"estimate": rounded(summary["mean"]), "ci": [rounded(c) for c in summary["ci"]]}
+        return {
+            "formula": "not fitted: t intervals of the means instead",
+            "system_effects": effects,
+            "pairwise": [],
+            "variance": None,
+            "n_raters": n_raters,
+            "n_sentences": n_sentences,
+            "note": f"one {missing} only: the {missing} variance is not identified, so the mixed model falls back to "
+            "the t interval of each mean",
         }
 
     def csv_rows(self, result: dict) -> list[dict]:

@@ -29,11 +29,14 @@ def figures_loaded(page) -> bool:
 
 @pytest.mark.slow
 def test_emotion_results_page(page, live_server, django_user_model, screenshot_dir):
-    bare_stimuli(systems=["regions"], sentences=["a", "b", "c"], emotions=EMOTIONS, modalities=["av", "video", "audio"])
+    # Two systems, as in Fig. 5 (the synthesis beside the footage): the groups are "system/condition",
+    # whose confusion figures once answered 404.
+    systems = ["regions", "original"]
+    bare_stimuli(systems=systems, sentences=["a", "b", "c"], emotions=EMOTIONS, modalities=["av", "video", "audio"])
     study = create_study(
         kind="emotion",
         title="Emotion recognition",
-        systems=["regions"],
+        systems=systems,
         sentences=["a", "b", "c"],
         emotions=EMOTIONS,
         conditions=["av", "video", "audio"],
@@ -50,8 +53,9 @@ def test_emotion_results_page(page, live_server, django_user_model, screenshot_d
     record_answers(study, answers)
     sign_in(page, live_server, django_user_model)
     page.goto(f"{live_server.url}/studies/{study.slug}/results/")
-    assert page.locator("h2", has_text="Emotion recognition: av").count() == 1
+    assert page.locator("h2", has_text="Emotion recognition: regions/av").count() == 1
     page.wait_for_function("[...document.querySelectorAll('.figures img')].every(i => i.complete)")
+    assert page.locator(".figures img").count() == 7  # six confusion matrices and the recognition bars
     assert figures_loaded(page)
     page.set_viewport_size({"width": 1400, "height": 900})
     page.screenshot(path=str(screenshot_dir / "results-emotion.png"), full_page=True)

@@ -176,3 +176,15 @@ def record_answers(study, answers_by_item: dict, *, status="completed", seed: in
         ),
         batch_size=2000,
     )
+    # The rating counters, as the participation services keep them with every answer (a session
+    # that failed its attention checks does not count).
+    if status != "failed_attention":
+        from django.db.models import F
+
+        from evalsite.studies.models import Item
+
+        for item_id, answers in answers_by_item.items():
+            swapped = sum(k % 2 for k in range(len(answers)))
+            Item.objects.filter(pk=item_id, role="test").update(
+                complete_ratings=F("complete_ratings") + len(answers), complete_swapped=F("complete_swapped") + swapped
+            )

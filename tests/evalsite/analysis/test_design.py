@@ -38,9 +38,77 @@ def test_preference_votes_needed_reaches_the_power_from_there_on():
         power.preference_votes_needed(0.4)
 
 
+def _power_by_enumeration(n: int, p: float, alpha: float = 0.05) -> float:
+    """The exact test's power from scipy's own p-values, outcome by outcome (independent of the
+    cdf-based rejection region in evalsite.stats.power)."""
+    rejecting = [k for k in range(n + 1) if sps.binomtest(k, n, 0.5).pvalue <= alpha]
+    return float(sps.binom.pmf(rejecting, n, p).sum()) if rejecting else 0.0
+
+
+def test_binomial_power_agrees_with_scipys_test_outcome_by_outcome():
+    for n in [*range(1, 60), 97, 150]:
+        for p in (0.55, 0.65, 0.8):
+            assert power.binomial_power(n, p) == pytest.approx(_power_by_enumeration(n, p), abs=1e-12)
+    assert power.binomial_power(40, 0.65, alpha=0.01) == pytest.approx(_power_by_enumeration(40, 0.65, 0.01), abs=1e-12)
+
+
+def _needed_by_direct_scan(split: float, target: float = 0.8, up_to: int = 400) -> int:
+    """One more than the last n <= up_to whose power is below the target: the documented rule,
+    by brute force over the null's probabilities (sum of the outcomes at most as likely)."""
+    last_below = 0
+    for n in range(1, up_to + 1):
+        k = np.arange(n + 1)
+        null = sps.binom.pmf(k, n, 0.5)
+        p_values = np.array([null[null <= v * (1 + 1e-7)].sum() for v in null])
+        if sps.binom.pmf(k[p_values <= 0.05], n, split).sum() < target:
+            last_below = n
+    return last_below + 1
+
+
+@pytest.mark.parametrize("split", [0.65, 0.7, 0.75])
+def test_preference_votes_needed_is_the_documented_rule(split):
+    # 0.65: 93 before, where the power of 96 votes is 0.799 (the audit's case).
+    assert power.preference_votes_needed(split)["decisive_votes"] == _needed_by_direct_scan(split)
+
+
+def test_power_functions_refuse_what_they_cannot_reach_and_bad_arguments():
+    import time
+
+    start = time.perf_counter()
+    for bad in [{"alpha": 0}, {"alpha": float("nan")}, {"power": 1}, {"power": 0.01}]:
+        with pytest.raises(ValueError, match=r"alpha|power"):
+            power.preference_votes_needed(0.6, **bad)
+    with pytest.raises(ValueError, match=r"too close to 0\.5"):
+        power.preference_votes_needed(0.50000001)
+    with pytest.raises(ValueError, match=r"split='x' is not a number"):
+        power.preference_votes_needed("x")
+    with pytest.raises(ValueError, match=r"needs more than 100,000"):
+        power.recognition_ratings_needed(0.5, 0.001)
+    with pytest.raises(ValueError, match="alpha"):
+        power.recognition_ratings_needed(0.7, 0.05, alpha=0)
+    with pytest.raises(ValueError, match="alpha"):
+        power.realism_raters_needed(0.3, 1.0, alpha=0)
+    # Bounded: all of the above at once, where one search alone once ran past 90 s.
+    assert time.perf_counter() - start < 30
+
+
 def test_realism_raters_needed_matches_the_textbook_value():
     # d = 0.5 at alpha .05, power .8: 64 per group (Cohen 1988, Table 2.4.1).
     assert power.realism_raters_needed(0.5, 1.0)["ratings_per_system"] == 64
+
+
+@pytest.mark.parametrize(("rate", "half_width"), [(0.7, 0.05), (0.5, 0.03), (0.95, 0.02), (0.2, 0.011), (0.99, 0.1)])
+def test_recognition_ratings_needed_is_the_fewest_by_direct_scan(rate, half_width):
+    # Directly: the first n whose Wilson interval (statsmodels) is no wider than that.
+    from statsmodels.stats.proportion import proportion_confint
+
+    n = 1
+    while True:
+        low, high = proportion_confint(rate * n, n, method="wilson")
+        if (high - low) / 2 <= half_width + 1e-12:
+            break
+        n += 1
+    assert power.recognition_ratings_needed(rate, half_width)["ratings"] == n
 
 
 def test_recognition_ratings_needed_gives_that_width():
@@ -90,7 +158,15 @@ def test_design_page(client, django_user_model):
     page = client.get(f"/studies/{study.slug}/design/?rate=0.7&half_width=0.05&alpha=0.05").content.decode()
     assert "ratings" in page and "Wilson" in page
     bad = client.get(f"/studies/{study.slug}/design/?rate=2&half_width=0.05&alpha=0.05").content.decode()
-    assert "rate=2.0 must be in (0, 1)" in bad
+    assert "rate=2.0 must be between 0 and 1 (exclusive)" in bad
+    for query, message in [
+        ("rate=0.7&half_width=0.05&alpha=0", "alpha=0.0 must be between 0 and 0.5"),
+        ("rate=abc&half_width=0.05&alpha=0.05", "rate=&#x27;abc&#x27; is not a number"),
+        ("rate=nan&half_width=0.05&alpha=0.05", "rate=&#x27;nan&#x27; must be a finite number"),
+        ("rate=0.5&half_width=0.0001&alpha=0.05", "needs more than 100,000 ratings"),
+    ]:
+        answer = client.get(f"/studies/{study.slug}/design/?{query}")
+        assert answer.status_code == 200 and message in answer.content.decode(), query
     answer = client.post(f"/studies/{study.slug}/design/", {"raters": "5", "behaviour": '{"recognition": 1.0}'})
     assert answer.status_code == 302 and answer["Location"] == f"/studies/{study.slug}-dry-run-1/results/"
     copy = Study.objects.get(slug=f"{study.slug}-dry-run-1")

@@ -12,6 +12,7 @@ from scipy import stats as sps
 from statsmodels.stats import inter_rater
 
 from evalsite.stats import inference as stats
+from evalsite.stats import ranking
 
 
 def test_binomial_p_by_hand():
@@ -98,7 +99,7 @@ def test_davidson_recovers_planted_strengths(rng):
     theta, fitted_nu = stats.davidson_fit(wins, ties)
     assert_allclose(theta, truth - truth.mean(), atol=0.05)
     assert fitted_nu == pytest.approx(nu, rel=0.08)
-    boot = stats.davidson_bootstrap(wins, ties, n_boot=100, rng=rng)
+    boot = ranking.davidson_bootstrap(wins, ties, n_boot=100, rng=rng)
     assert np.all(boot["ci_low"] < theta) and np.all(theta < boot["ci_high"])
 
 

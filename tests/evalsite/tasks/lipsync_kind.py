@@ -36,7 +36,7 @@ class LipSyncKind(TaskKind):
     def results_page_template(self):
         return Template(RESULTS)
 
-    def analyse(self, table, *, rng, ci_method="wilson", n_boot=200) -> dict:
+    def analyse(self, table, *, rng, ci_method="wilson", n_boot=200, options=None) -> dict:
         system = np.array(table.items.first_system)[table.item] if table.n else np.array([], str)
         in_sync = table.answer == self.all_canonical_answers().index("sync")
         systems = {}
