@@ -1,11 +1,13 @@
-"""How long the analysis of a study with a million stored responses takes (issue 8).
+"""How long the analysis of a study with a million stored responses takes (issues 8 and 23).
 
     .venv/bin/python benchmarks/analysis_speed.py [--responses 1000000] [--kind emotion|preference|realism]
+        [--database-url postgres://...]
 
-Builds a scratch SQLite database under var/bench/ (reused when it already has the responses),
-fills one study with N responses by raw inserts (50 per participant), then times
-``results_build`` — loading the responses and every statistic of the results page — end to end.
-Target: under 5 s for 1,000,000 responses.
+Builds a scratch database (SQLite under var/bench/ by default, or the PostgreSQL database of
+``--database-url``; reused when it already has the responses), fills one study with N responses
+by raw inserts (50 per participant), then times ``results_build`` — loading the responses and
+every statistic of the results page, confidence sequences included — end to end, and a second
+request through the results cache. Target: under 5 s for 1,000,000 responses.
 """
 
 from __future__ import annotations
@@ -24,8 +26,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 EMOTIONS = ["neutral", "tender", "angry", "afraid", "happy", "sad"]
 
 
-def setup(database: Path) -> None:
-    os.environ["DATABASE_URL"] = f"sqlite:///{database}"
+def setup(database_url: str) -> None:
+    os.environ["DATABASE_URL"] = database_url
     os.environ.setdefault("DJANGO_SETTINGS_MODULE", "evalsite.settings")
     os.environ.setdefault("DJANGO_SECRET_KEY", "benchmark-only-" + "x" * 40)
     import django
@@ -88,7 +90,7 @@ def build(kind: str, n_responses: int, per_participant: int = 50):
             k, position = divmod(r, per_participant)
             rows.append((first_session + k, items[(k * 7 + position) % len(items)], position, bool(r % 2), now, now))
         cursor.executemany(
-            f"INSERT INTO {Assignment._meta.db_table} (session_id, item_id, position, swapped, served, answered, withdrawn) VALUES (%s, %s, %s, %s, %s, %s, 0)",
+            f"INSERT INTO {Assignment._meta.db_table} (session_id, item_id, position, swapped, served, answered, withdrawn) VALUES (%s, %s, %s, %s, %s, %s, FALSE)",
             rows,
         )
         first_assignment = (
@@ -106,14 +108,17 @@ def main() -> None:
     parser.add_argument("--responses", type=int, default=1_000_000)
     parser.add_argument("--kind", choices=["emotion", "preference", "realism"], default="emotion")
     parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--database-url", help="a PostgreSQL database to fill (default: SQLite under var/bench/)")
     args = parser.parse_args()
     database = ROOT / "var" / "bench" / "analysis.sqlite3"
     database.parent.mkdir(parents=True, exist_ok=True)
-    setup(database)
+    setup(args.database_url or f"sqlite:///{database}")
+    from django.db import connection
     from machine import describe
 
+    from evalsite.analysis.cache import cached_results
     from evalsite.analysis.results import results_build
-    from evalsite.analysis.table import load_table
+    from evalsite.analysis.table import Filters, load_table
 
     t0 = time.perf_counter()
     study = build(args.kind, args.responses)
@@ -127,10 +132,15 @@ def main() -> None:
         result = results_build(study)
         times.append(time.perf_counter() - t0)
     assert result["n_responses"] == args.responses, result["n_responses"]
-    print(f"date: {dt.date.today()}  machine: {describe()}")
+    cached_results(study, Filters())  # stored ...
+    t0 = time.perf_counter()
+    cached_results(study, Filters())  # ... and read back, as every later page view does
+    cached = time.perf_counter() - t0
+    print(f"date: {dt.date.today()}  machine: {describe()}  database: {connection.vendor}")
     print(f"{args.kind} study, {args.responses:,} responses ({table.n:,} loaded); database built in {built:.1f} s")
     print(
-        f"load only: best {min(loads):.2f} s; results_build (load + every statistic): best {min(times):.2f} s of {args.repeats}"
+        f"load only: best {min(loads):.2f} s; results_build (load + every statistic): best {min(times):.2f} s of "
+        f"{args.repeats}; from the results cache: {cached * 1000:.0f} ms"
     )
 
 

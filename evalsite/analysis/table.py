@@ -81,47 +81,102 @@ def item_info(study: Study) -> ItemInfo:
 
 
 def load_table(study: Study, filters: Filters | None = None) -> ResponseTable:
-    """Every counted response of ``study`` under ``filters``."""
+    """Every counted response of ``study`` under ``filters``, in the order they were given."""
     filters = filters or Filters()
     kind = kind_of(study)
     answers = tuple(kind.all_canonical_answers())
+    if len(answers) > 15:  # the answer code is 4 bits of the packed column (15: none of them)
+        raise ValueError(f"a {kind.name} study has {len(answers)} answers; the loader codes at most 15")
     items = item_info(study)
     statuses = filters.statuses()
-    rows = _response_rows(study.pk, statuses, answers)
-    if len(rows) == 0:
+    response_id, session, packed = _response_rows(study.pk, statuses, answers)
+    if len(response_id) == 0:
         return ResponseTable(kind.name, answers, items)
-    # Items of other roles (practice, attention checks) map to -1 and are dropped.
-    lookup = np.full(max(int(rows[:, 0].max()), int(items.ids.max(initial=0))) + 1, -1)
+    # Arrival order (the confidence sequences read the responses as they came in).
+    order = np.argsort(response_id, kind="stable")
+    session, packed = session[order], packed[order]
+    item_id, swapped, code = packed >> 5, (packed >> 4) & 1, packed & 15
+    # Items of other roles (practice, attention checks) map to -1 and are dropped, and so are
+    # answers that are not the kind's (code 15).
+    lookup = np.full(max(int(item_id.max()), int(items.ids.max(initial=0))) + 1, -1)
     lookup[items.ids] = np.arange(len(items.ids))
-    position = lookup[rows[:, 0]]
-    keep = (position >= 0) & (rows[:, 3] >= 0)
+    position = lookup[item_id]
+    keep = (position >= 0) & (code < len(answers))
     return ResponseTable(
         kind=kind.name,
         answers=answers,
         items=items,
         item=position[keep],
-        session=rows[keep, 1],
-        answer=rows[keep, 3],
-        swapped=rows[keep, 2].astype(bool),
+        session=session[keep],
+        answer=code[keep],
+        swapped=swapped[keep].astype(bool),
     )
 
 
-def _response_rows(study_id: int, statuses: list[str], answers: tuple[str, ...]) -> np.ndarray:
-    """(item, session, swapped, answer code) of the study's answered, not withdrawn assignments.
-
-    Raw SQL, all integers: the ORM's joins and per-row conversion take about 6 s for a million
-    responses, this about 1.5 s (the answer is coded in SQL, so the rows convert to one int64
-    array in C). Walking from the study's sessions keeps to the study's rows. The table names are
-    the models' own; every value is a query parameter.
-    """
+def _response_query(vendor: str, n_answers: int, n_statuses: int) -> tuple[list[str], str]:
+    """The three columns (response id, session id, item id * 32 + swapped * 16 + answer code) and
+    the FROM ... WHERE of the study's answered, kept assignments of sessions in the given statuses.
+    Walking from the study's sessions keeps to the study's rows; the table names are the models'
+    own and every value a query parameter."""
     sessions, assignments, responses = Session._meta.db_table, Assignment._meta.db_table, Response._meta.db_table
-    code = " ".join(f"WHEN %s THEN {i}" for i in range(len(answers)))
-    sql = (
-        f"SELECT a.item_id, a.session_id, a.swapped, CASE r.canonical {code} ELSE -1 END "  # noqa: S608
+    code = " ".join(f"WHEN %s THEN {i}" for i in range(n_answers))
+    swapped = "a.swapped::int" if vendor == "postgresql" else "a.swapped"
+    columns = ["r.id", "a.session_id", f"a.item_id * 32 + {swapped} * 16 + (CASE r.canonical {code} ELSE 15 END)"]
+    rest = (
         f"FROM {sessions} s JOIN {assignments} a ON a.session_id = s.id "
         f"JOIN {responses} r ON r.assignment_id = a.id "
-        f"WHERE s.study_id = %s AND {rules.answered_sql('a')} AND s.status IN ({', '.join(['%s'] * len(statuses))})"
+        f"WHERE s.study_id = %s AND {rules.answered_sql('a')} AND s.status IN ({', '.join(['%s'] * n_statuses)})"
     )
-    with connection.cursor() as cursor:
-        cursor.execute(sql, [*answers, study_id, *statuses])
-        return np.array(cursor.fetchall(), dtype=np.int64).reshape(-1, 4)
+    return columns, rest
+
+
+def _response_rows(study_id: int, statuses: list[str], answers: tuple[str, ...]) -> tuple[np.ndarray, ...]:
+    """The rows of ``_response_query`` as three int64 arrays, without a Python object per row.
+
+    A million rows as Python tuples took 2.5-4 s before numpy saw them. PostgreSQL sends them by
+    binary COPY, parsed by numpy as fixed-width records; SQLite joins them into one string in C
+    (group_concat), parsed by numpy; any other database goes through the cursor.
+    """
+    params = [*answers, study_id, *statuses]
+    vendor = connection.vendor
+    columns, rest = _response_query(vendor, len(answers), len(statuses))
+    if vendor == "postgresql":
+        typed = ", ".join(f"({column})::int8" for column in columns)
+        return _rows_by_copy(f"SELECT {typed} {rest}", params)
+    if vendor == "sqlite":
+        joined = " || ',' || ".join(f"({column})" for column in columns)
+        with connection.cursor() as cursor:
+            cursor.execute(f"SELECT group_concat({joined}, ',') {rest}", params)
+            text = cursor.fetchone()[0]
+        flat = np.fromstring(text, dtype=np.int64, sep=",") if text else np.zeros(0, np.int64)
+    else:
+        with connection.cursor() as cursor:
+            cursor.execute(f"SELECT {', '.join(columns)} {rest}", params)
+            flat = np.array(cursor.fetchall(), dtype=np.int64).ravel()
+    rows = flat.reshape(-1, 3)
+    return rows[:, 0], rows[:, 1], rows[:, 2]
+
+
+# A binary COPY row of three int8 columns: field count (int16), then per field its length (int32)
+# and value, all big-endian.
+_COPY_ROW = np.dtype(
+    [("fields", ">i2"), ("l0", ">i4"), ("c0", ">i8"), ("l1", ">i4"), ("c1", ">i8"), ("l2", ">i4"), ("c2", ">i8")]
+)
+_COPY_HEADER = 19  # signature (11), flags (4), header extension length (4)
+
+
+def _rows_by_copy(select: str, params: list) -> tuple[np.ndarray, ...]:
+    """PostgreSQL: the query's three int8 columns by COPY ... TO STDOUT (FORMAT binary)."""
+    connection.ensure_connection()
+    raw = connection.connection  # psycopg's own connection: Django's cursor has no copy()
+    chunks = []
+    with (
+        connection.wrap_database_errors,
+        raw.cursor() as cursor,
+        cursor.copy(f"COPY ({select}) TO STDOUT (FORMAT binary)", params) as copy,
+    ):
+        for block in copy:
+            chunks.append(bytes(block))
+    data = b"".join(chunks)
+    rows = np.frombuffer(data[_COPY_HEADER : len(data) - 2], dtype=_COPY_ROW)  # the trailer: int16 -1
+    return rows["c0"].astype(np.int64), rows["c1"].astype(np.int64), rows["c2"].astype(np.int64)

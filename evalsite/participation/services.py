@@ -21,6 +21,7 @@ from evalsite.core.errors import BadRequest, Conflict, NotFound
 from evalsite.participation import assignment as alloc
 from evalsite.participation import rows, rules
 from evalsite.participation.models import Assignment, PlaybackEvent, Response, Session
+from evalsite.participation.signals import session_finished
 from evalsite.studies.models import Item, Study
 from evalsite.tasks import kind_of
 
@@ -104,7 +105,9 @@ def session_start(
             session.save()
             return SessionStart(session, resumed=False)
         rng = np.random.default_rng(seed)
-        chosen = alloc.choose_items(alloc.item_fills(study, now), study.items_per_participant, rng)
+        # Adaptive assignment: items whose question is settled (analysis/stopping.py) get no one new.
+        settled = set(study.settled_items) if study.adaptive_assignment else frozenset()
+        chosen = alloc.choose_items(alloc.item_fills(study, now), study.items_per_participant, rng, exclude=settled)
         if not chosen:
             raise Conflict(f"study {study.slug!r} has all the ratings it needs", code="study_full")
         rows.insert(session)
@@ -423,6 +426,8 @@ def session_complete(*, session: Session, now: dt.datetime | None = None) -> Com
             session.finished = now
             session.last_seen = now
             rows.save_fields(session, "status", "finished", "last_seen")
+            finished = session
+            transaction.on_commit(lambda: session_finished.send(sender=Session, session=finished))
         return completion_for(session)
 
 

@@ -128,11 +128,16 @@ class StudyAdmin(admin.ModelAdmin):
     list_filter = ["kind", "is_open", "platform"]
     search_fields = ["slug", "title"]
     inlines = [ItemInline]
+    readonly_fields = ["stopped_at", "stopped_reason"]
     fieldsets = [
         (None, {"fields": ["slug", "title", "kind", "is_open"]}),
         (
             "Design",
             {"fields": ["ratings_per_item", "items_per_participant", "allow_replay", "reservation_timeout"]},
+        ),
+        (
+            "Sequential stopping",
+            {"fields": ["stopping_rule", "stopping_precision", "adaptive_assignment", "stopped_at", "stopped_reason"]},
         ),
         ("Texts", {"fields": ["consent_text", "instructions"]}),
         (

@@ -108,6 +108,11 @@ class Study(models.Model):
         PROLIFIC = "prolific", "Prolific"
         GENERIC = "generic", "other (link + completion code)"
 
+    class Stopping(models.TextChoices):
+        NONE = "none", "never: until every item has its ratings"
+        DECIDED = "decided", "when every comparison is decided"
+        PRECISION = "precision", "when every interval is that narrow"
+
     slug = models.SlugField(unique=True)
     title = models.CharField(max_length=200)
     # The registered task kinds (evalsite/tasks), read when asked, so that a kind added by a module
@@ -135,6 +140,20 @@ class Study(models.Model):
     code_completed = models.CharField(max_length=40)
     code_failed_attention = models.CharField(max_length=40)
     code_no_consent = models.CharField(max_length=40)
+    # Sequential stopping (docs/results-format.md): the analysis' anytime-valid confidence
+    # sequences are checked as participants finish; the study closes itself once the rule holds.
+    stopping_rule = models.CharField(max_length=10, choices=Stopping.choices, default=Stopping.NONE)
+    stopping_precision = models.FloatField(
+        null=True,
+        blank=True,
+        help_text="For 'that narrow': the largest half-width (a share or a rate; score points for realism).",
+    )
+    adaptive_assignment = models.BooleanField(
+        default=False, help_text="Send new participants only to the items whose question is not yet decided."
+    )
+    stopped_at = models.DateTimeField(null=True, blank=True, editable=False)
+    stopped_reason = models.TextField(blank=True, editable=False)
+    settled_items = models.JSONField(default=list, blank=True, editable=False)
     created = models.DateTimeField(auto_now_add=True)
 
     class Meta:
@@ -143,6 +162,28 @@ class Study(models.Model):
 
     def __str__(self) -> str:
         return self.slug
+
+    def clean(self):
+        from django.core.exceptions import ValidationError
+
+        from evalsite.tasks import KINDS
+
+        problem = stopping_problem(self.kind, self.stopping_rule, self.stopping_precision, KINDS)
+        if problem:
+            raise ValidationError({problem[0]: problem[1]})
+
+
+def stopping_problem(kind: str, rule: str, precision, kinds) -> tuple[str, str] | None:
+    """(field, message) of what is wrong with a stopping rule, or None: one rule for the spec files
+    and the admin."""
+    if rule not in Study.Stopping.values:
+        return "stopping_rule", f"rule {rule!r} is not one of {', '.join(Study.Stopping.values)}"
+    if rule != Study.Stopping.NONE and kind in kinds and rule not in kinds[kind].stopping_rules:
+        return "stopping_rule", f"a {kind} study cannot stop {rule!r}"
+    valid_precision = isinstance(precision, int | float) and not isinstance(precision, bool) and 0 < precision < 4
+    if rule == Study.Stopping.PRECISION and not valid_precision:
+        return "stopping_precision", f"give the half-width to reach, a number above 0, not {precision!r}"
+    return None
 
 
 class Item(models.Model):

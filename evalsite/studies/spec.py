@@ -9,7 +9,7 @@ from __future__ import annotations
 import itertools
 from dataclasses import dataclass, field
 
-from evalsite.studies.models import Item, Sentence, Stimulus, Study, System
+from evalsite.studies.models import Item, Sentence, Stimulus, Study, System, stopping_problem
 from evalsite.tasks import KINDS
 from synthesis import EMOTIONS
 
@@ -21,7 +21,7 @@ DEFAULT_CONSENT = (
 KNOWN_KEYS = {
     "slug", "title", "kind", "systems", "pairs", "sentences", "emotions", "conditions", "ratings_per_item",
     "items_per_participant", "allow_replay", "reservation_timeout", "platform", "completion_url", "codes",
-    "texts", "practice", "gold", "traps", "max_attention_failures", "open",
+    "texts", "practice", "gold", "traps", "max_attention_failures", "open", "stopping",
 }  # fmt: skip
 
 
@@ -152,6 +152,16 @@ def plan_study(spec: dict) -> StudyPlan:
     if platform == Study.Platform.GENERIC and completion_url and "{code}" not in completion_url:
         problems.append("'completion_url' must contain {code} where the completion code goes")
 
+    stopping = spec.get("stopping", {})
+    if not isinstance(stopping, dict) or set(stopping) - {"rule", "precision", "adaptive"}:
+        problems.append("'stopping' must be an object with rule, precision and adaptive")
+        stopping = {}
+    problem = stopping_problem(kind_name, stopping.get("rule", "none"), stopping.get("precision"), KINDS)
+    if problem:
+        problems.append(f"'stopping': {problem[1]}")
+    if not isinstance(stopping.get("adaptive", False), bool):
+        problems.append("'stopping': 'adaptive' must be true or false")
+
     catalogue = _Catalogue()
     kind = KINDS[kind_name]
     items: list[dict] = []
@@ -196,6 +206,9 @@ def plan_study(spec: dict) -> StudyPlan:
         "code_completed": codes["completed"],
         "code_failed_attention": codes["failed_attention"],
         "code_no_consent": codes["no_consent"],
+        "stopping_rule": stopping.get("rule", "none"),
+        "stopping_precision": stopping.get("precision"),
+        "adaptive_assignment": bool(stopping.get("adaptive", False)),
     }
     return StudyPlan(study_fields, items)
 

@@ -156,6 +156,21 @@ class TaskKind:
         """Figure name -> a function of no arguments that draws it (a matplotlib figure)."""
         return {}
 
+    # ---- sequential stopping: the analysis' ``sequential`` part holds anytime-valid intervals
+
+    # The stopping rules a study of this kind may declare: "decided" (every comparison the kind
+    # makes is decided by its confidence sequence) and "precision" (every interval is narrow).
+    stopping_rules: tuple[str, ...] = ()
+
+    def stopping_reason(self, result: dict, rule: str, precision: float | None) -> str | None:
+        """Why a study with this result may stop under ``rule``, or None while it may not."""
+        return None
+
+    def settled_items(self, result: dict, items) -> list[int]:
+        """Of ``items`` (the study's rated items), those whose question is already answered:
+        adaptive assignment sends new raters elsewhere. None settled unless a kind says so."""
+        return []
+
     # ---- simulated raters
 
     def simulate(self, behaviour: dict, item, *, swapped: bool, careless: bool, rng: np.random.Generator) -> str:

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from evalsite.stats import inference
+from evalsite.stats import inference, sequential
 from evalsite.stats import power as sample_size
 from evalsite.tasks import plotting
 from evalsite.tasks.base import ALPHA, Choice, PowerInput, TaskKind, rounded
@@ -100,7 +100,40 @@ class EmotionKind(TaskKind):
                 },
                 "ci_method": ci_method,
             }
-        return {"conditions": conditions}
+        alpha_each = 0.05 / max(len(conditions), 1)
+        for key, (system, condition) in zip(list(conditions), groups, strict=True):
+            in_group = (condition_of == condition) & (system_of == system)
+            rows = np.flatnonzero(in_group[table.item])
+            correct = table.answer[rows] == truth[table.item[rows]]  # arrival order
+            low, high = sequential.proportion_cs(correct, alpha_each)
+            conditions[key]["sequential"] = {
+                "rate": [rounded(low), rounded(high)],
+                "half_width": rounded((high - low) / 2),
+            }
+        return {
+            "conditions": conditions,
+            "sequential": {
+                "method": "betting confidence sequence (Waudby-Smith and Ramdas 2023) of each recognition rate, valid "
+                "at any time; each at alpha / number of conditions",
+                "alpha_each": rounded(alpha_each, 6),
+            },
+        }
+
+    stopping_rules = ("decided", "precision")
+
+    def stopping_reason(self, result: dict, rule: str, precision: float | None) -> str | None:
+        conditions = result["conditions"]
+        if not conditions:
+            return None
+        intervals = {key: c["sequential"]["rate"] for key, c in conditions.items()}
+        if rule == "precision":
+            widest = max((high - low) / 2 for low, high in intervals.values())
+            if widest <= precision:
+                return f"every recognition rate is known within +-{precision:g} (widest +-{widest:.3f})"
+        chance = 1 / len(EMOTIONS)
+        if rule == "decided" and all(low > chance or high < chance for low, high in intervals.values()):
+            return "every condition's recognition rate is decided against chance by its confidence sequence"
+        return None
 
     def csv_rows(self, result: dict) -> list[dict]:
         rows = []

@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.stats import norm
 
-from evalsite.stats import inference, ranking
+from evalsite.stats import inference, ranking, sequential
 from evalsite.stats import power as sample_size
 from evalsite.tasks import plotting
 from evalsite.tasks.base import ALPHA, POWER, Choice, PowerInput, TaskKind, p_value, percent, rounded
@@ -86,7 +86,8 @@ class PreferenceKind(TaskKind):
         ties = self.option_values(options)["ties"]
         emotions = np.array(table.items.emotion)
         pairs = []
-        for (a, b), rows in self.pair_counts(table).items():
+        pair_rows = self.pair_counts(table)
+        for (a, b), rows in pair_rows.items():
             answers = table.answer[rows]
             counts = self.counts(answers)
             by_emotion = {}
@@ -118,8 +119,20 @@ class PreferenceKind(TaskKind):
         cells = [cell for pair in pairs for cell in pair["by_emotion"].values()]
         for cell, p_holm in zip(cells, inference.holm([c["p_value"] for c in cells]), strict=True):
             cell["p_value"], cell["p_holm"] = p_value(cell["p_value"]), p_value(p_holm)
+        alpha_each = 0.05 / max(len(pairs), 1)
+        for pair, rows in zip(pairs, pair_rows.values(), strict=True):
+            decisive = table.answer[rows][table.answer[rows] != 2] == 0  # arrival order; first chosen
+            low, high = sequential.proportion_cs(decisive, alpha_each)
+            favours = pair["systems"][0] if low > 0.5 else pair["systems"][1] if high < 0.5 else None
+            pair["sequential"] = {"share_first": [rounded(low), rounded(high)], "decided": favours is not None}
+            pair["sequential"]["favours"] = favours
         return {
             "pairs": pairs,
+            "sequential": {
+                "method": SEQUENTIAL_METHOD,
+                "alpha_each": rounded(alpha_each, 6),
+                "all_decided": bool(pairs) and all(p["sequential"]["decided"] for p in pairs),
+            },
             "ties": {"mode": ties, "test": TIE_TESTS[ties]},
             "multiple_comparisons": {
                 "pairs": f"Holm over the {len(pairs)} pairs",
@@ -193,6 +206,24 @@ class PreferenceKind(TaskKind):
     def results_context(self, result: dict) -> dict:
         return {"tie_modes": self.analysis_options["ties"]}
 
+    stopping_rules = ("decided", "precision")
+
+    def stopping_reason(self, result: dict, rule: str, precision: float | None) -> str | None:
+        pairs = result["pairs"]
+        if not pairs:
+            return None
+        if rule == "decided" and result["sequential"]["all_decided"]:
+            return f"every one of the {len(pairs)} pairs is decided by its confidence sequence"
+        if rule == "precision":
+            widths = [(p["sequential"]["share_first"][1] - p["sequential"]["share_first"][0]) / 2 for p in pairs]
+            if max(widths) <= precision:
+                return f"every pair's share is known within +-{precision:g} (widest +-{max(widths):.3f})"
+        return None
+
+    def settled_items(self, result: dict, items) -> list[int]:
+        decided = {tuple(p["systems"]) for p in result["pairs"] if p["sequential"]["decided"]}
+        return [item.pk for item in items if (item.first.system.slug, item.second.system.slug) in decided]
+
     def figures(self, result: dict) -> dict:
         return {"preference": lambda: _preference_figure(result)} if result["pairs"] else {}
 
@@ -214,6 +245,11 @@ class PreferenceKind(TaskKind):
         )
         return result, "Votes per pair of systems, exact two-sided binomial test of the decisive votes."
 
+
+SEQUENTIAL_METHOD = (
+    "betting confidence sequence (Waudby-Smith and Ramdas 2023) of the share of decisive votes for the first "
+    "system, valid at any time the study is looked at or stopped; each at alpha / number of pairs"
+)
 
 TIE_TESTS = {
     "omit": "exact two-sided binomial test of the first system's votes against the second's; ties left out",

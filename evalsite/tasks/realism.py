@@ -11,7 +11,7 @@ import itertools
 import numpy as np
 from scipy.stats import norm
 
-from evalsite.stats import inference
+from evalsite.stats import inference, sequential
 from evalsite.stats import power as sample_size
 from evalsite.stats.mixed import fit_crossed
 from evalsite.tasks import plotting
@@ -53,7 +53,36 @@ class RealismKind(TaskKind):
         for name in sorted(set(system)):
             summary = inference.mean_ci(scores[system == name])
             systems[name] = {**{k: rounded(v) for k, v in summary.items()}, "n": summary["n"]}
-        return {"systems": systems, "mixed_model": self.mixed_model(table, scores, system)}
+        alpha_each = 0.05 / max(len(systems), 1)
+        for name, summary in systems.items():
+            low, high = sequential.scaled_mean_cs(scores[system == name], 1, 5, alpha_each)
+            summary["sequential"] = {"mean": [rounded(low), rounded(high)], "half_width": rounded((high - low) / 2)}
+        return {
+            "systems": systems,
+            "sequential": {
+                "method": "betting confidence sequence (Waudby-Smith and Ramdas 2023) of each system's mean score on "
+                "the bounded 1-5 scale, valid at any time; each at alpha / number of systems",
+                "alpha_each": rounded(alpha_each, 6),
+            },
+            "mixed_model": self.mixed_model(table, scores, system),
+        }
+
+    stopping_rules = ("decided", "precision")
+
+    def stopping_reason(self, result: dict, rule: str, precision: float | None) -> str | None:
+        intervals = {name: s["sequential"]["mean"] for name, s in result["systems"].items()}
+        if len(intervals) < 1:
+            return None
+        if rule == "precision":
+            widest = max((high - low) / 2 for low, high in intervals.values())
+            if widest <= precision:
+                return f"every system's mean score is known within +-{precision:g} (widest +-{widest:.3f})"
+        if rule == "decided" and len(intervals) >= 2:
+            ordered = sorted(intervals.values())
+            # Decided: the systems' intervals do not overlap, so their order is known.
+            if all(a[1] < b[0] for a, b in itertools.pairwise(ordered)):
+                return "the systems' mean scores are ordered: their confidence sequences no longer overlap"
+        return None
 
     def mixed_model(self, table, scores, system) -> dict | None:
         """Score ~ system, with crossed random intercepts for rater and sentence (REML)."""

@@ -76,7 +76,9 @@ def test_realism_json_has_the_documented_fields_and_matches_a_direct_computation
     systems = data["realism"]["systems"]
     assert set(systems) == {"full", "original", "base"}
     for row in systems.values():
-        assert set(row) == {"mean", "ci", "n", "sd"} and row["n"] == 36
+        assert set(row) == {"mean", "ci", "n", "sd", "sequential"} and row["n"] == 36
+        low, high = row["sequential"]["mean"]
+        assert low <= row["mean"] <= high and high - low > row["ci"][1] - row["ci"][0]  # wider: valid at any time
     assert systems["original"]["mean"] > systems["full"]["mean"] > systems["base"]["mean"]
     mixed = data["realism"]["mixed_model"]
     effects = mixed["system_effects"]
