@@ -89,21 +89,60 @@ def migrate(url: str) -> None:
     subprocess.run([str(BIN / "python"), "manage.py", "migrate", "-v0"], cwd=ROOT, env=environment(url), check=True)
 
 
-def prepare(url: str, items: int, ratings: int) -> str:
-    """Migrate and create the study in a child process (settings are read at start-up)."""
+def prepare(url: str, items: int, ratings: int, kind: str = "realism") -> str:
+    """Migrate and create the study in a child process (settings are read at start-up): a
+    realism study of one system, or a preference study of one pair, with ``items`` items."""
     env = environment(url)
     migrate(url)
+    systems = ["full"] if kind == "realism" else ["base", "full"]
     code = f"""
 import django; django.setup()
 from tests.evalsite.factories import bare_stimuli, create_study
 from evalsite.studies.models import Stimulus
 sentences = [f"l{{i:03d}}" for i in range({items})]
-bare_stimuli(systems=["full"], sentences=sentences, emotions=["happy"])
+bare_stimuli(systems={systems!r}, sentences=sentences, emotions=["happy"])
 Stimulus.objects.update(duration=0.0)
-create_study(slug="load", kind="realism", systems=["full"], sentences=sentences, emotions=["happy"], ratings_per_item={ratings}, items_per_participant={ITEMS_PER_PARTICIPANT}, reservation_timeout=600)
+create_study(slug="load", kind={kind!r}, systems={systems!r}, sentences=sentences, emotions=["happy"], ratings_per_item={ratings}, items_per_participant={ITEMS_PER_PARTICIPANT}, reservation_timeout=600)
 """
     subprocess.run([str(BIN / "python"), "-c", code], cwd=ROOT, env=env, check=True)
     return "load"
+
+
+def staff_cookie(url: str) -> str:
+    """A signed-in staff session for the results page (created in a child process)."""
+    code = """
+import django; django.setup()
+from django.contrib.auth import get_user_model
+from django.contrib.sessions.backends.db import SessionStore
+user, _ = get_user_model().objects.get_or_create(username="load-analyst", defaults={"is_staff": True})
+store = SessionStore()
+store["_auth_user_id"], store["_auth_user_backend"] = str(user.pk), "django.contrib.auth.backends.ModelBackend"
+store["_auth_user_hash"] = user.get_session_auth_hash()
+store.create()
+print(store.session_key)
+"""
+    result = subprocess.run([str(BIN / "python"), "-c", code], cwd=ROOT, env=environment(url), check=True, capture_output=True, text=True)  # fmt: skip
+    return result.stdout.strip().splitlines()[-1]
+
+
+async def poll_results(port: int, slug: str, cookie: str, every: float, seconds: float, stats: Stats) -> None:
+    """An analyst reloading the study's results page every ``every`` seconds during the run."""
+    stats.latency.setdefault("results", [])
+    stats.when.setdefault("results", [])
+    deadline = time.perf_counter() + seconds
+    while time.perf_counter() < deadline:
+        t0 = time.perf_counter()
+        reader, writer = await asyncio.open_connection("127.0.0.1", port)
+        writer.write(f"GET /studies/{slug}/results/ HTTP/1.1\r\nHost: 127.0.0.1\r\nCookie: sessionid={cookie}\r\nConnection: close\r\n\r\n".encode())  # fmt: skip
+        await writer.drain()
+        status = int((await reader.readline()).split()[1])
+        await reader.read()  # the page, to its end
+        writer.close()
+        stats.latency["results"].append(time.perf_counter() - t0)
+        stats.when["results"].append(t0)
+        if status != 200:
+            stats.error(f"results page {status}")
+        await asyncio.sleep(every)
 
 
 def start_server(url: str, port: int, workers: int, threads: int = 2, connections: int = 1000) -> subprocess.Popen:
@@ -270,7 +309,7 @@ async def participant(number: int, port: int, slug: str, stats: Stats, deadline:
                     await asyncio.sleep(think * random.uniform(0.5, 1.5))
                 answer = {
                     "item": item["id"],
-                    "answer": "3",
+                    "answer": random.choice(item["choices"])["value"],
                     "response_ms": 1500,
                     "played": {s["slot"]: s["duration"] for s in item["stimuli"]},
                 }
@@ -379,6 +418,7 @@ def main() -> None:
     parser.add_argument("--workers", type=int, default=3)
     parser.add_argument("--threads", type=int, default=2, help="threads per gunicorn worker")
     parser.add_argument("--items", type=int, default=2000)
+    parser.add_argument("--kind", choices=["realism", "preference"], default="realism", help="the study's task kind")
     parser.add_argument("--ratings", type=int, default=50)
     parser.add_argument(
         "--ramp",
@@ -389,6 +429,13 @@ def main() -> None:
     )
     parser.add_argument(
         "--timeline", type=float, default=0, metavar="SECONDS", help="answers/s and p95s per SECONDS of the run"
+    )
+    parser.add_argument(
+        "--results-every",
+        type=float,
+        default=0,
+        metavar="SECONDS",
+        help="an analyst reloads the results page this often",
     )
     parser.add_argument("--kill-server-at", type=float, default=None)
     parser.add_argument("--restart-database-at", type=float, default=None)
@@ -406,7 +453,7 @@ def main() -> None:
     ramp = args.think * ITEMS_PER_PARTICIPANT if args.ramp is None else args.ramp
     connections = balanced_connections(args.participants, args.workers)
     url = database_url(args.database)
-    slug = prepare(url, args.items, args.ratings)
+    slug = prepare(url, args.items, args.ratings, args.kind)
     port = free_port()
     server = {"process": start_server(url, port, args.workers, args.threads, connections)}
     stats = Stats()
@@ -436,11 +483,30 @@ def main() -> None:
             events.append(f"PostgreSQL restarted at {time.perf_counter() - start:.1f} s")
 
     fault_task = faults if (args.kill_server_at is not None or args.restart_database_at is not None) else None
+    if args.results_every:
+        # The results page is an admin page: its static files' manifest must exist, as after
+        # `make serve`'s collectstatic.
+        collect = [str(BIN / "python"), "manage.py", "collectstatic", "--noinput", "-v0"]
+        subprocess.run(collect, cwd=ROOT, env=environment(url), check=True)
+        cookie, plain_faults = staff_cookie(url), fault_task
+
+        async def fault_task(start):  # the analyst beside the faults, if any
+            analyst = poll_results(port, slug, cookie, args.results_every, args.seconds, stats)
+            await asyncio.gather(analyst, *([plain_faults(start)] if plain_faults else []))
+
+    # The background-job worker, as `make serve` runs it: it recomputes results gone stale.
+    worker = None
+    if args.results_every:
+        command = [str(BIN / "python"), "manage.py", "db_worker", "--interval", "1", "--no-startup-delay"]
+        worker = subprocess.Popen(command, cwd=ROOT, env=environment(url), start_new_session=True)
     try:
         elapsed = asyncio.run(crowd(port, slug, args.participants, args.seconds, stats, fault_task, args.think, ramp))
     finally:
         os.killpg(server["process"].pid, signal.SIGTERM)
         server["process"].wait()
+        if worker is not None:
+            os.killpg(worker.pid, signal.SIGTERM)
+            worker.wait()
     check = verify(url, slug, stats.accepted)
     print(
         f"date: {dt.date.today()}  machine: {describe()} ({speed})  database: {args.database}  gunicorn: {args.workers} gthread workers x {args.threads} threads, at most {connections} connections each"

@@ -121,7 +121,8 @@ class PreferenceKind(TaskKind):
             cell["p_value"], cell["p_holm"] = p_value(cell["p_value"]), p_value(p_holm)
         alpha_each = 0.05 / max(len(pairs), 1)
         for pair, rows in zip(pairs, pair_rows.values(), strict=True):
-            decisive = table.answer[rows][table.answer[rows] != 2] == 0  # arrival order; first chosen
+            votes = table.answer[rows]  # in arrival order
+            decisive = votes[votes != NO_PREFERENCE] == FIRST
             low, high = sequential.proportion_cs(decisive, alpha_each)
             favours = pair["systems"][0] if low > 0.5 else pair["systems"][1] if high < 0.5 else None
             pair["sequential"] = {"share_first": [rounded(low), rounded(high)], "decided": favours is not None}
@@ -245,6 +246,9 @@ class PreferenceKind(TaskKind):
         )
         return result, "Votes per pair of systems, exact two-sided binomial test of the decisive votes."
 
+
+# Codes of the canonical answers (first, second, none) in a ResponseTable.
+FIRST, SECOND, NO_PREFERENCE = 0, 1, 2
 
 SEQUENTIAL_METHOD = (
     "betting confidence sequence (Waudby-Smith and Ramdas 2023) of the share of decisive votes for the first "
