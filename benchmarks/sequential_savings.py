@@ -38,16 +38,8 @@ from machine import describe  # noqa: E402
 
 from evalsite.stats import sequential  # noqa: E402
 from evalsite.stats.inference import binomial_p, holm  # noqa: E402
+from tests.paper_numbers import RECOGNITION, TABLE_1  # noqa: E402
 
-TABLE_1 = {
-    ("base", "decomp"): (36, 37, 28),
-    ("base", "regions"): (34, 48, 18),
-    ("base", "full"): (34, 53, 13),
-    ("decomp", "regions"): (35, 39, 25),
-    ("decomp", "full"): (33, 51, 16),
-    ("regions", "full"): (30, 50, 20),
-    ("full", "original"): (14, 82, 4),
-}
 THRESHOLD = np.log(1 / 0.05)
 
 
@@ -123,7 +115,7 @@ def realism(replications: int, rng, per_system: int = 400, look_every: int = 20)
 
 
 def recognition(replications: int, rng, per_condition: int = 1200, look_every: int = 50) -> dict:
-    rates = np.array([0.73, 0.77, 0.52, 0.68])
+    rates = np.array(list(RECOGNITION.values()))
     alpha = 0.05 / len(rates)
     chance = 1 / 6
     used_decided = used_precise = covered = looks = 0

@@ -72,11 +72,11 @@ def fit_crossed(y: np.ndarray, X: np.ndarray, rater: np.ndarray, sentence: np.nd
     n_r = np.bincount(rater, minlength=n_raters).astype(float)
     n_s = np.bincount(sentence, minlength=n_sentences).astype(float)
     N_rs = np.zeros((n_raters, n_sentences))
-    np.add.at(N_rs, (rater, sentence), 1.0)
+    N_rs += np.bincount(rater * n_sentences + sentence, minlength=n_raters * n_sentences).reshape(N_rs.shape)
     ZrX = np.zeros((n_raters, p))
-    np.add.at(ZrX, rater, X)
+    ZrX += np.stack([np.bincount(rater, X[:, c], n_raters) for c in range(X.shape[1])], axis=1)
     ZsX = np.zeros((n_sentences, p))
-    np.add.at(ZsX, sentence, X)
+    ZsX += np.stack([np.bincount(sentence, X[:, c], n_sentences) for c in range(X.shape[1])], axis=1)
     cache = (
         n_r, n_s, N_rs, ZrX, ZsX,
         np.bincount(rater, y, n_raters), np.bincount(sentence, y, n_sentences), X.T @ X, X.T @ y,

@@ -48,14 +48,18 @@ class RealismKind(TaskKind):
         self, table, *, rng: np.random.Generator, ci_method: str = "wilson", n_boot: int = 200, options=None
     ) -> dict:
         scores = table.answer + 1  # answers "1".."5" are codes 0..4
-        system = np.array(table.items.first_system)[table.item] if table.n else np.array([], str)
+        # Systems as integer codes per response (comparing a million strings took most of a second).
+        names, item_system = np.unique(np.array(table.items.first_system, dtype=str), return_inverse=True)
+        present = sorted(set(item_system[table.item].tolist())) if table.n else []
+        names = [str(names[c]) for c in present]
+        system = np.searchsorted(present, item_system[table.item]) if table.n else np.zeros(0, int)
         systems = {}
-        for name in sorted(set(system)):
-            summary = inference.mean_ci(scores[system == name])
+        for code, name in enumerate(names):
+            summary = inference.mean_ci(scores[system == code])
             systems[name] = {**{k: rounded(v) for k, v in summary.items()}, "n": summary["n"]}
         alpha_each = 0.05 / max(len(systems), 1)
-        for name, summary in systems.items():
-            low, high = sequential.scaled_mean_cs(scores[system == name], 1, 5, alpha_each)
+        for code, summary in enumerate(systems.values()):
+            low, high = sequential.scaled_mean_cs(scores[system == code], 1, 5, alpha_each)
             summary["sequential"] = {"mean": [rounded(low), rounded(high)], "half_width": rounded((high - low) / 2)}
         return {
             "systems": systems,
@@ -64,7 +68,7 @@ class RealismKind(TaskKind):
                 "the bounded 1-5 scale, valid at any time; each at alpha / number of systems",
                 "alpha_each": rounded(alpha_each, 6),
             },
-            "mixed_model": self.mixed_model(table, scores, system),
+            "mixed_model": self.mixed_model(table, scores, system, names),
         }
 
     stopping_rules = ("decided", "precision")
@@ -84,17 +88,18 @@ class RealismKind(TaskKind):
                 return "the systems' mean scores are ordered: their confidence sequences no longer overlap"
         return None
 
-    def mixed_model(self, table, scores, system) -> dict | None:
-        """Score ~ system, with crossed random intercepts for rater and sentence (REML)."""
-        names = sorted(set(system))
+    def mixed_model(self, table, scores, system, names) -> dict | None:
+        """Score ~ system, with crossed random intercepts for rater and sentence (REML);
+        ``system``: each response's code into ``names``."""
         if table.n < 10:
             return None
         _, rater = np.unique(table.session, return_inverse=True)
-        _, sentence = np.unique(np.array(table.items.sentence)[table.item], return_inverse=True)
+        _, item_sentence = np.unique(np.array(table.items.sentence, dtype=str), return_inverse=True)
+        _, sentence = np.unique(item_sentence[table.item], return_inverse=True)
         n_raters, n_sentences = int(rater.max()) + 1, int(sentence.max()) + 1
         if n_raters < 2 or n_sentences < 2:
             return self.unidentified(scores, system, names, n_raters, n_sentences)
-        design = (system[:, None] == np.array(names)[None, :]).astype(float)
+        design = (system[:, None] == np.arange(len(names))[None, :]).astype(float)
         fit = fit_crossed(scores.astype(float), design, rater, sentence)
         se = np.sqrt(np.diag(fit.cov_beta))
         z = float(norm.ppf(0.975))
@@ -131,8 +136,8 @@ class RealismKind(TaskKind):
         is not fitted, and the system effects are the t intervals of the means, said so."""
         missing = "rater" if n_raters < 2 else "sentence"
         effects = {}
-        for name in names:
-            summary = inference.mean_ci(scores[system == name])
+        for code, name in enumerate(names):
+            summary = inference.mean_ci(scores[system == code])
             effects[name] = {"estimate": rounded(summary["mean"]), "ci": [rounded(c) for c in summary["ci"]]}
         return {
             "formula": "not fitted: t intervals of the means instead",

@@ -11,20 +11,11 @@ import pytest
 from evalsite.analysis.results import results_build
 from evalsite.studies.models import Item
 from tests.evalsite.factories import bare_stimuli, create_study, record_answers
+from tests.paper_numbers import RECOGNITION, TABLE_1
 
 pytestmark = pytest.mark.django_db
 EMOTIONS = ["neutral", "tender", "angry", "afraid", "happy", "sad"]
 SENTENCES = [f"t{i:02d}" for i in range(10)]
-# Table 1, left: % first, % second, % no preference over all emotions.
-TABLE_1 = {
-    ("base", "decomp"): (36, 37, 28),
-    ("base", "regions"): (34, 48, 18),
-    ("base", "full"): (34, 53, 13),
-    ("decomp", "regions"): (35, 39, 25),
-    ("decomp", "full"): (33, 51, 16),
-    ("regions", "full"): (30, 50, 20),
-    ("full", "original"): (14, 82, 4),
-}
 
 
 def counts_for(percentages, total=600):
@@ -79,7 +70,7 @@ def test_table_1_is_reproduced():
 
 def test_section_5_2_3_recognition_rates_are_reproduced():
     # 73% captured footage, 77% synthetic video + audio, 52% video only, 68% audio only; 1200 each.
-    groups = {("original", "av"): 0.73, ("regions", "av"): 0.77, ("regions", "video"): 0.52, ("regions", "audio"): 0.68}
+    groups = RECOGNITION
     bare_stimuli(systems=["original"], sentences=SENTENCES, emotions=EMOTIONS, modalities=["av"])
     bare_stimuli(systems=["regions"], sentences=SENTENCES, emotions=EMOTIONS, modalities=["av", "video", "audio"])
     studies = {}
