@@ -29,6 +29,8 @@ class Registry(Mapping):
             kinds: dict[str, TaskKind] = {}
             for path in getattr(settings, "EVALSITE_TASK_KINDS", BUILT_IN):
                 kind = importlib.import_module(path).KIND
+                if not kind.name.isidentifier():
+                    raise ValueError(f"{path}: a task kind's name must be a word, not {kind.name!r}")
                 kinds[kind.name] = kind
             self._kinds = kinds
         return self._kinds
@@ -41,16 +43,6 @@ class Registry(Mapping):
 
     def __len__(self) -> int:
         return len(self._loaded())
-
-    def register(self, kind: TaskKind) -> TaskKind:
-        """Add ``kind`` (or replace the kind of its name) for this process."""
-        if not kind.name or not kind.name.isidentifier():
-            raise ValueError(f"a task kind's name must be a word, not {kind.name!r}")
-        self._loaded()[kind.name] = kind
-        return kind
-
-    def unregister(self, name: str) -> None:
-        self._loaded().pop(name, None)
 
     def reload(self) -> None:
         """Read the setting again on next use (the tests' settings overrides call this)."""
