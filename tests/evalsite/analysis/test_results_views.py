@@ -154,6 +154,27 @@ def test_preference_raw_export_has_screen_positions(staff):
     assert result["by_emotion"]["happy"]["counts"]["first"] == 2
 
 
+def test_the_ties_option_changes_the_test_and_is_stated(staff):
+    bare_stimuli(systems=["base", "full"], sentences=["a"], emotions=["happy"])
+    study = create_study(kind="preference", systems=["base", "full"], sentences=["a"], emotions=["happy"])
+    item = study.items.get()
+    record_answers(study, {item.pk: ["first"] * 14 + ["second"] * 6 + ["none"] * 11})
+    from scipy.stats import binomtest, norm
+
+    for ties, expected in [
+        ("omit", binomtest(14, 20).pvalue),
+        ("split", binomtest(19, 30).pvalue),  # 11 ties: 5 each, one left out
+        ("half", 2 * norm.sf(abs((14 + 5.5) / 31 - 0.5) / (0.5 / 31**0.5))),
+    ]:
+        data = staff.get(f"/studies/{study.slug}/results.json?ties={ties}").json()
+        assert data["options"]["ties"] == ties and data["preference"]["ties"]["mode"] == ties
+        assert data["preference"]["pairs"][0]["p_value"] == pytest.approx(expected, rel=1e-3)
+    page = staff.get(f"/studies/{study.slug}/results/?ties=half").content.decode()
+    assert "Ties: half" in page and "?ties=omit" in page
+    bad = staff.get(f"/studies/{study.slug}/results.json?ties=some")
+    assert bad.status_code == 400 and bad.json()["error"] == "invalid_option" and "'some'" in bad.json()["message"]
+
+
 @pytest.mark.slow
 def test_figures_are_png_and_svg(staff, emotion_study, realism_study):
     for study, names in (
