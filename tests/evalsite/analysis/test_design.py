@@ -38,18 +38,22 @@ def test_preference_votes_needed_reaches_the_power_from_there_on():
         power.preference_votes_needed(0.4)
 
 
-def _power_by_enumeration(n: int, p: float, alpha: float = 0.05) -> float:
-    """The exact test's power from scipy's own p-values, outcome by outcome (independent of the
-    cdf-based rejection region in evalsite.stats.power)."""
-    rejecting = [k for k in range(n + 1) if sps.binomtest(k, n, 0.5).pvalue <= alpha]
-    return float(sps.binom.pmf(rejecting, n, p).sum()) if rejecting else 0.0
+def _rejected_by_scipy(n: int, alpha: float = 0.05) -> list[int]:
+    """The counts that scipy's own two-sided binomial test rejects, outcome by outcome (independent
+    of the cdf-based rejection region in evalsite.stats.power). The null is symmetric, so only the
+    lower half is asked."""
+    lower = [k for k in range(n // 2 + 1) if sps.binomtest(k, n, 0.5).pvalue <= alpha]
+    return sorted({*lower, *(n - k for k in lower)})
 
 
 def test_binomial_power_agrees_with_scipys_test_outcome_by_outcome():
     for n in [*range(1, 60), 97, 150]:
+        rejecting = _rejected_by_scipy(n)
         for p in (0.55, 0.65, 0.8):
-            assert power.binomial_power(n, p) == pytest.approx(_power_by_enumeration(n, p), abs=1e-12)
-    assert power.binomial_power(40, 0.65, alpha=0.01) == pytest.approx(_power_by_enumeration(40, 0.65, 0.01), abs=1e-12)
+            expected = float(sps.binom.pmf(rejecting, n, p).sum()) if rejecting else 0.0
+            assert power.binomial_power(n, p) == pytest.approx(expected, abs=1e-12)
+    strict = float(sps.binom.pmf(_rejected_by_scipy(40, 0.01), 40, 0.65).sum())
+    assert power.binomial_power(40, 0.65, alpha=0.01) == pytest.approx(strict, abs=1e-12)
 
 
 def _needed_by_direct_scan(split: float, target: float = 0.8, up_to: int = 400) -> int:
