@@ -22,6 +22,7 @@ from django.db.models import Count, Q, Sum
 from evalsite.analysis.results import FORMAT_VERSION, results_build
 from evalsite.analysis.table import Filters
 from evalsite.studies.models import Item, Study
+from evalsite.tasks import kind_of
 
 # A recomputation that died is retried after this long.
 COMPUTING_TIMEOUT = 600
@@ -38,8 +39,11 @@ def fingerprint(study: Study) -> list[int]:
 
 
 def _key(study: Study, filters: Filters, ci_method: str, options: dict | None) -> str:
+    # The kind's defaults filled in, so that no options and the default options share one result
+    # (the page asks with them spelled out, the stopping check without).
+    options = kind_of(study).option_values(options)
     described = json.dumps(
-        [FORMAT_VERSION, study.pk, study.created.isoformat(), filters.describe(), ci_method, options or {}],
+        [FORMAT_VERSION, study.pk, study.created.isoformat(), filters.describe(), ci_method, options],
         sort_keys=True,
     )
     return "results:" + hashlib.sha256(described.encode()).hexdigest()

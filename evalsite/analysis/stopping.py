@@ -23,9 +23,14 @@ from evalsite.tasks import kind_of
 CHECK_INTERVAL = 30
 
 
+def _watched(study: Study) -> bool:
+    """Whether the study has a stopping rule or adaptive assignment to keep up to date."""
+    return study.stopping_rule != Study.Stopping.NONE or study.adaptive_assignment
+
+
 def check_stopping(study: Study) -> str | None:
     """Apply the study's stopping rule to its current data; returns the reason it stopped, if it did."""
-    if study.stopping_rule == Study.Stopping.NONE and not study.adaptive_assignment:
+    if not _watched(study):
         return None
     if study.stopped_at is not None:
         return study.stopped_reason
@@ -59,7 +64,5 @@ def check_stopping_job(study_id: int) -> str:
 def on_session_finished(sender, *, session, **kwargs) -> None:
     """Queue a check of the study's rule (at most one waiting per study)."""
     study = session.study
-    if study.stopping_rule == Study.Stopping.NONE and not study.adaptive_assignment:
-        return
-    if cache.add(f"stopping-check:{study.pk}", True, CHECK_INTERVAL):
+    if _watched(study) and cache.add(f"stopping-check:{study.pk}", True, CHECK_INTERVAL):
         check_stopping_job.enqueue(study.pk)

@@ -78,3 +78,15 @@ def test_the_page_says_when_it_shows_a_stale_result(study, client, django_user_m
     record_answers(study, {items[0]: ["5"]}, prefix="late")
     page = client.get(f"/studies/{study.slug}/results/").content.decode()
     assert "new responses have come in" in page and "shows the 8 responses" in page
+
+
+def test_default_options_and_no_options_share_one_result(computations):
+    # The stopping check stores without options, the page asks with the defaults spelled out.
+    bare_stimuli(systems=["base", "full"], sentences=["a"], emotions=["happy"])
+    study = create_study(kind="preference", systems=["base", "full"], sentences=["a"], emotions=["happy"])
+    record_answers(study, {study.items.get().pk: ["first", "second"]})
+    results_cache.store(study, Filters(), ci_method="wilson", options=None)
+    results_cache.cached_results(study, Filters(), options={"ties": "omit"})
+    assert len(computations) == 1
+    results_cache.cached_results(study, Filters(), options={"ties": "split"})
+    assert len(computations) == 2
