@@ -41,7 +41,7 @@ class EmotionKind(TaskKind):
         labels = list(EMOTIONS)
         k = len(labels)
         truth = np.array([labels.index(e) if e in labels else -1 for e in table.items.emotion], int)
-        conditions = {}
+        conditions, hits = {}, {}
         condition_of = np.array(table.items.condition)
         system_of = np.array(table.items.first_system)
         systems = sorted(set(system_of))
@@ -59,6 +59,7 @@ class EmotionKind(TaskKind):
             rows = np.flatnonzero(in_group[table.item])
             true = truth[table.item[rows]]
             answer = table.answer[rows]
+            hits[key] = answer == true  # in arrival order, for the confidence sequence
             counts = np.bincount(true * k + answer, minlength=k * k).reshape(k, k)
             row_totals = counts.sum(axis=1, keepdims=True)
             low, high = inference.proportion_ci(counts, np.broadcast_to(row_totals, counts.shape), method=ci_method)
@@ -101,10 +102,7 @@ class EmotionKind(TaskKind):
                 "ci_method": ci_method,
             }
         alpha_each = 0.05 / max(len(conditions), 1)
-        for key, (system, condition) in zip(list(conditions), groups, strict=True):
-            in_group = (condition_of == condition) & (system_of == system)
-            rows = np.flatnonzero(in_group[table.item])
-            correct = table.answer[rows] == truth[table.item[rows]]  # arrival order
+        for key, correct in hits.items():
             low, high = sequential.proportion_cs(correct, alpha_each)
             conditions[key]["sequential"] = {
                 "rate": [rounded(low), rounded(high)],
