@@ -97,8 +97,11 @@ def build(kind: str, n_responses: int, per_participant: int = 50):
             Assignment.objects.filter(session__study=study).order_by("id").values_list("id", flat=True).first()
         )
         cursor.executemany(
-            f"INSERT INTO {Response._meta.db_table} (assignment_id, answer, canonical, response_ms, played, created) VALUES (%s, %s, %s, 3000, '{{}}', %s)",
-            [(first_assignment + r, choices[a], choices[a], now) for r, a in enumerate(answers)],
+            f"INSERT INTO {Response._meta.db_table} (assignment_id, study_id, session_id, item_id, swapped, answer, canonical, response_ms, played, created) VALUES (%s, %s, %s, %s, %s, %s, %s, 3000, '{{}}', %s)",
+            [
+                (first_assignment + r, study.pk, row[0], row[1], row[3], choices[a], choices[a], now)
+                for r, (row, a) in enumerate(zip(rows, answers, strict=True))
+            ],
         )
     return study
 
@@ -109,6 +112,7 @@ def main() -> None:
     parser.add_argument("--kind", choices=["emotion", "preference", "realism"], default="emotion")
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--database-url", help="a PostgreSQL database to fill (default: SQLite under var/bench/)")
+    parser.add_argument("--export", action="store_true", help="also stream responses.csv: first piece and whole")
     args = parser.parse_args()
     database = ROOT / "var" / "bench" / "analysis.sqlite3"
     database.parent.mkdir(parents=True, exist_ok=True)
@@ -142,6 +146,16 @@ def main() -> None:
         f"load only: best {min(loads):.2f} s; results_build (load + every statistic): best {min(times):.2f} s of "
         f"{args.repeats}; from the results cache: {cached * 1000:.0f} ms"
     )
+    if args.export:
+        from evalsite.analysis.export import responses_csv_chunks
+
+        t0 = time.perf_counter()
+        pieces = responses_csv_chunks(study, Filters())
+        size = len(next(pieces)) + len(next(pieces))  # the preamble, then the first rows
+        first = time.perf_counter() - t0
+        size += sum(len(piece) for piece in pieces)
+        whole = time.perf_counter() - t0
+        print(f"responses.csv: first rows after {first * 1000:.0f} ms, all {size / 2**20:.0f} MiB in {whole:.1f} s")
 
 
 if __name__ == "__main__":

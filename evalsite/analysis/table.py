@@ -10,9 +10,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from django.db import connection
+from django.db.models import Max, Min
 
 from evalsite.participation import rules
-from evalsite.participation.models import Assignment, Response, Session
+from evalsite.participation.models import Response, Session
 from evalsite.studies.models import Item, Study
 from evalsite.tasks import kind_of
 
@@ -115,17 +116,20 @@ def load_table(study: Study, filters: Filters | None = None) -> ResponseTable:
 
 def _response_query(vendor: str, n_answers: int, n_statuses: int) -> tuple[list[str], str]:
     """The three columns (response id, session id, item id * 32 + swapped * 16 + answer code) and
-    the FROM ... WHERE of the study's answered, kept assignments of sessions in the given statuses.
-    Walking from the study's sessions keeps to the study's rows; the table names are the models'
-    own and every value a query parameter."""
-    sessions, assignments, responses = Session._meta.db_table, Assignment._meta.db_table, Response._meta.db_table
+    the FROM ... WHERE of the study's responses from sessions in the given statuses.
+
+    A response exists only for an answered assignment, and only pending assignments are ever
+    withdrawn, so the responses are the answered, kept assignments (``rules.answered``) without
+    reading the assignments: the response's own copies of study, session, item and side, read
+    through its covering index, joined to the study's sessions for their status. The table names
+    are the models' own and every value a query parameter."""
+    sessions, responses = Session._meta.db_table, Response._meta.db_table
     code = " ".join(f"WHEN %s THEN {i}" for i in range(n_answers))
-    swapped = "a.swapped::int" if vendor == "postgresql" else "a.swapped"
-    columns = ["r.id", "a.session_id", f"a.item_id * 32 + {swapped} * 16 + (CASE r.canonical {code} ELSE 15 END)"]
+    swapped = "r.swapped::int" if vendor == "postgresql" else "r.swapped"
+    columns = ["r.id", "r.session_id", f"r.item_id * 32 + {swapped} * 16 + (CASE r.canonical {code} ELSE 15 END)"]
     rest = (
-        f"FROM {sessions} s JOIN {assignments} a ON a.session_id = s.id "
-        f"JOIN {responses} r ON r.assignment_id = a.id "
-        f"WHERE s.study_id = %s AND {rules.answered_sql('a')} AND s.status IN ({', '.join(['%s'] * n_statuses)})"
+        f"FROM {responses} r JOIN {sessions} s ON s.id = r.session_id "
+        f"WHERE r.study_id = %s AND s.study_id = %s AND s.status IN ({', '.join(['%s'] * n_statuses)})"
     )
     return columns, rest
 
@@ -133,17 +137,18 @@ def _response_query(vendor: str, n_answers: int, n_statuses: int) -> tuple[list[
 def _response_rows(study_id: int, statuses: list[str], answers: tuple[str, ...]) -> tuple[np.ndarray, ...]:
     """The rows of ``_response_query`` as three int64 arrays, without a Python object per row.
 
-    A million rows as Python tuples took 2.5-4 s before numpy saw them. PostgreSQL sends them by
-    binary COPY, parsed by numpy as fixed-width records; SQLite joins them into one string in C
-    (group_concat), parsed by numpy; any other database goes through the cursor.
+    A million rows as Python tuples took 2.5-4 s before numpy saw them, and so did a binary COPY
+    (one message, so one Python iteration, per row). So the database packs the rows itself: on
+    PostgreSQL each row as three big-endian int8 (``int8send``) concatenated into one bytea, on
+    SQLite as one string of numbers (``group_concat``); numpy reads either in one call. Any
+    other database goes through the cursor.
     """
-    params = [*answers, study_id, *statuses]
+    params = [*answers, study_id, study_id, *statuses]
     vendor = connection.vendor
     columns, rest = _response_query(vendor, len(answers), len(statuses))
     if vendor == "postgresql":
-        typed = ", ".join(f"({column})::int8" for column in columns)
-        return _rows_by_copy(f"SELECT {typed} {rest}", params)
-    if vendor == "sqlite":
+        flat = _packed_by_postgresql(study_id, columns, rest, params)
+    elif vendor == "sqlite":
         joined = " || ',' || ".join(f"({column})" for column in columns)
         with connection.cursor() as cursor:
             cursor.execute(f"SELECT group_concat({joined}, ',') {rest}", params)
@@ -157,26 +162,23 @@ def _response_rows(study_id: int, statuses: list[str], answers: tuple[str, ...])
     return rows[:, 0], rows[:, 1], rows[:, 2]
 
 
-# A binary COPY row of three int8 columns: field count (int16), then per field its length (int32)
-# and value, all big-endian.
-_COPY_ROW = np.dtype(
-    [("fields", ">i2"), ("l0", ">i4"), ("c0", ">i8"), ("l1", ">i4"), ("c1", ">i8"), ("l2", ">i4"), ("c2", ">i8")]
-)
-_COPY_HEADER = 19  # signature (11), flags (4), header extension length (4)
+def _packed_by_postgresql(study_id: int, columns: list[str], rest: str, params: list) -> np.ndarray:
+    """The rows' int8 values in one flat array, read as one bytea per block of response ids.
+
+    The blocks keep each value far below PostgreSQL's 1 GB limit for one (a GROUP BY would do
+    it in one query, but sorted a million rows on disk first: 0.6 s more)."""
+    packed = " || ".join(f"int8send(({column})::int8)" for column in columns)
+    sql = f"SELECT string_agg({packed}, ''::bytea) {rest} AND r.id >= %s AND r.id < %s"
+    blocks = []
+    span = Response.objects.filter(study_id=study_id).aggregate(first=Min("id"), last=Max("id"))
+    first, last = span["first"], span["last"]
+    with connection.cursor() as cursor:
+        for start in range(first or 0, (last or -1) + 1, _IDS_PER_BLOCK):
+            cursor.execute(sql, [*params, start, start + _IDS_PER_BLOCK])
+            (block,) = cursor.fetchone()
+            if block is not None:
+                blocks.append(bytes(block))
+    return np.frombuffer(b"".join(blocks), dtype=">i8").astype(np.int64)
 
 
-def _rows_by_copy(select: str, params: list) -> tuple[np.ndarray, ...]:
-    """PostgreSQL: the query's three int8 columns by COPY ... TO STDOUT (FORMAT binary)."""
-    connection.ensure_connection()
-    raw = connection.connection  # psycopg's own connection: Django's cursor has no copy()
-    chunks = []
-    with (
-        connection.wrap_database_errors,
-        raw.cursor() as cursor,
-        cursor.copy(f"COPY ({select}) TO STDOUT (FORMAT binary)", params) as copy,
-    ):
-        for block in copy:
-            chunks.append(bytes(block))
-    data = b"".join(chunks)
-    rows = np.frombuffer(data[_COPY_HEADER : len(data) - 2], dtype=_COPY_ROW)  # the trailer: int16 -1
-    return rows["c0"].astype(np.int64), rows["c1"].astype(np.int64), rows["c2"].astype(np.int64)
+_IDS_PER_BLOCK = 1 << 22  # at most 96 MiB of packed rows in one value

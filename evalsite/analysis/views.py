@@ -8,14 +8,15 @@ import math
 
 from django.contrib import admin
 from django.contrib.auth.views import redirect_to_login
-from django.http import HttpResponse, JsonResponse
+from django.http import HttpResponse, JsonResponse, StreamingHttpResponse
 from django.shortcuts import get_object_or_404, redirect, render
 from django.views.decorators.cache import never_cache
 from django.views.decorators.http import require_safe
 
 from evalsite.analysis import design, figures
 from evalsite.analysis.cache import cached_results
-from evalsite.analysis.results import responses_csv, responses_json, results_csv
+from evalsite.analysis.export import responses_csv_chunks, responses_json_chunks
+from evalsite.analysis.results import results_csv
 from evalsite.analysis.table import Filters
 from evalsite.core.errors import BadRequest, Forbidden
 from evalsite.stats.inference import CI_METHODS
@@ -109,9 +110,10 @@ def responses_export(request, slug: str, fmt: str):
         return HttpResponse(status=404)
     study = get_object_or_404(Study, slug=slug)
     filters, _ = _options(request)
+    # Streamed: a million responses start arriving at once instead of after the whole file is built.
     if fmt == "json":
-        return JsonResponse(responses_json(study, filters))
-    response = HttpResponse(responses_csv(study, filters), content_type="text/csv; charset=utf-8")
+        return StreamingHttpResponse(responses_json_chunks(study, filters), content_type="application/json")
+    response = StreamingHttpResponse(responses_csv_chunks(study, filters), content_type="text/csv; charset=utf-8")
     response["Content-Disposition"] = f'attachment; filename="{study.slug}-responses.csv"'
     return response
 

@@ -42,7 +42,7 @@ class SessionAdmin(ReadOnlyAdmin):
 @admin.register(Response)
 class ResponseAdmin(ReadOnlyAdmin):
     list_display = ["assignment", "answer", "canonical", "correct", "response_ms", "created"]
-    list_filter = ["assignment__session__study", "correct"]
+    list_filter = ["study", "correct"]
 
 
 @admin.register(PlaybackEvent)

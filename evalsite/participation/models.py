@@ -90,9 +90,21 @@ class Assignment(models.Model):
 
 
 class Response(models.Model):
-    """A participant's answer to one assignment; ``answer`` as on screen, ``canonical`` as analysed."""
+    """A participant's answer to one assignment; ``answer`` as on screen, ``canonical`` as analysed.
+
+    ``study``, ``session``, ``item`` and ``swapped`` are copies of the assignment's (which never
+    change once it is made), so that analysis reads one table through one index: joining a
+    million assignments to their responses was most of a million-response study's load time.
+    Build responses with :meth:`answering`, which fills them in.
+    """
 
     assignment = models.OneToOneField(Assignment, on_delete=models.PROTECT, related_name="response")
+    # No index of their own (the analysis index leads with the study): each index is one more
+    # write on every answer, and only a superuser's deletion would look responses up by them.
+    study = models.ForeignKey(Study, on_delete=models.PROTECT, related_name="+", editable=False, db_index=False)
+    session = models.ForeignKey(Session, on_delete=models.PROTECT, related_name="+", editable=False, db_index=False)
+    item = models.ForeignKey(Item, on_delete=models.PROTECT, related_name="+", editable=False, db_index=False)
+    swapped = models.BooleanField(editable=False)
     answer = models.CharField(max_length=40)
     canonical = models.CharField(max_length=40)
     correct = models.BooleanField(null=True, help_text="Attention checks only: whether the answer passed.")
@@ -102,9 +114,27 @@ class Response(models.Model):
 
     class Meta:
         ordering = ["created"]
+        indexes = [
+            # Covering, in arrival order within a study: the analysis load reads nothing else
+            # (evalsite/analysis/table.py). Key columns rather than INCLUDE, so SQLite's covers too.
+            models.Index(fields=["study", "id", "session", "item", "swapped", "canonical"], name="response_analysis"),
+        ]
 
     def __str__(self) -> str:
         return f"{self.assignment}: {self.answer}"
+
+    @classmethod
+    def answering(cls, assignment: Assignment, **fields) -> Response:
+        """An unsaved response to ``assignment`` with the assignment's study, session, item and
+        side copied in; ``fields`` are the answer's own (answer, canonical, response_ms ...)."""
+        return cls(
+            assignment=assignment,
+            study_id=assignment.session.study_id,
+            session_id=assignment.session_id,
+            item_id=assignment.item_id,
+            swapped=assignment.swapped,
+            **fields,
+        )
 
 
 class PlaybackEvent(models.Model):

@@ -335,8 +335,8 @@ def _answerable(
         raise Conflict(f"item {item_id} is not the item being shown", code="out_of_order")
     canonical = kind.canonical(kind.validate(answer), swapped=found.swapped)
     _check_watched(kind, found, played, now)
-    response = Response(
-        assignment=found,
+    response = Response.answering(
+        found,
         answer=answer,
         canonical=canonical,
         correct=(canonical in found.item.expected) if found.item.is_attention_check else None,

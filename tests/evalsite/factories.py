@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import datetime as dt
 import itertools
 from pathlib import Path
 
 import numpy as np
 
+from evalsite.participation import services
 from evalsite.studies.models import Sentence, Stimulus, System
 from evalsite.studies.services import stimulus_create, study_create
 from evalsite.studies.spec import plan_study
@@ -164,8 +166,8 @@ def record_answers(study, answers_by_item: dict, *, status="completed", seed: in
     screen = {"first": ("left", "right"), "second": ("right", "left")}
     Response.objects.bulk_create(
         (
-            Response(
-                assignment=a,
+            Response.answering(
+                a,
                 answer=screen[c][int(a.swapped)] if c in screen else c,
                 canonical=c,
                 response_ms=3000,
@@ -188,3 +190,24 @@ def record_answers(study, answers_by_item: dict, *, status="completed", seed: in
             Item.objects.filter(pk=item_id, role="test").update(
                 complete_ratings=F("complete_ratings") + len(answers), complete_swapped=F("complete_swapped") + swapped
             )
+
+
+_T0 = dt.datetime(2026, 12, 1, 9, 0, tzinfo=dt.UTC)
+
+
+def take_study(study, participant: str, seed: int, answers: int | None = None, *, now=None):
+    """A participant taking a preference study through the participants' own path (services):
+    ``answers`` items (all by default) at random, 30 s apart, clips fully played. Returns the session."""
+    rng = np.random.default_rng(seed)
+    session = services.session_start(
+        study=study, participant_id=participant, consent=True, now=now or _T0, seed=seed
+    ).session
+    clock, given = now or _T0, 0
+    while (current := services.current_assignment(session, now=clock)) is not None and given != answers:
+        clock += dt.timedelta(seconds=30)
+        services.response_record(
+            session=session, item=current.item.pk, answer=str(rng.choice(["left", "right", "none"])),
+            response_ms=900, played={"left": 9.0, "right": 9.0}, now=clock,
+        )  # fmt: skip
+        given += 1
+    return session

@@ -9,7 +9,8 @@ import json
 import numpy as np
 import pytest
 
-from evalsite.analysis.results import pseudonym, results_build
+from evalsite.analysis.export import pseudonym
+from evalsite.analysis.results import results_build
 from evalsite.studies.models import Item
 from tests.evalsite.factories import bare_stimuli, create_study, record_answers
 
@@ -128,7 +129,7 @@ def test_csv_exports_state_their_filters(staff, emotion_study):
     assert any(line.startswith("# filters:") and '"excluded"' in line for line in preamble)
     rows = list(csv.DictReader(line for line in text.splitlines() if not line.startswith("#")))
     assert len(rows) == 2 * 36 and {r["condition"] for r in rows} == {"av", "audio"}
-    raw = staff.get(f"/studies/{emotion_study.slug}/responses.csv").content.decode()
+    raw = b"".join(staff.get(f"/studies/{emotion_study.slug}/responses.csv").streaming_content).decode()
     records = list(
         csv.DictReader(io.StringIO("\n".join(line for line in raw.splitlines() if not line.startswith("#"))))
     )
@@ -143,7 +144,7 @@ def test_preference_raw_export_has_screen_positions(staff):
     study = create_study(kind="preference", systems=["base", "full"], sentences=["a"], emotions=["happy"])
     item = study.items.get()
     record_answers(study, {item.pk: ["first", "first", "second", "none"]})
-    data = staff.get(f"/studies/{study.slug}/responses.json").json()
+    data = json.loads(b"".join(staff.get(f"/studies/{study.slug}/responses.json").streaming_content))
     rows = data["responses"]
     assert data["filters"]["failed_attention"] == "excluded"
     # Rater 1 saw the pair swapped: full on the left, and "first" (base) was the right-hand video.

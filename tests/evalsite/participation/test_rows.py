@@ -194,8 +194,8 @@ def test_save_fields_writes_only_the_named_fields(study):
 def test_insert_stores_what_the_orm_reads_back_and_sets_the_key(study):
     (session,) = _started(study, 1)
     assignment = rows.assignments(session)[1]
-    response = Response(
-        assignment=assignment, answer="left", canonical="first", correct=None, response_ms=1234,
+    response = Response.answering(
+        assignment, answer="left", canonical="first", correct=None, response_ms=1234,
         played={"left": 2.0, "right": 1.5}, created=T0,
     )  # fmt: skip
     rows.insert(response)
@@ -204,7 +204,7 @@ def test_insert_stores_what_the_orm_reads_back_and_sets_the_key(study):
     assert _fields(stored) == _fields(response)
     assert stored.played == {"left": 2.0, "right": 1.5}  # JSON through the field's own encoding
     with pytest.raises(IntegrityError), transaction.atomic():  # one response per assignment, as with the ORM
-        rows.insert(Response(assignment=assignment, answer="x", canonical="x", response_ms=1, played={}, created=T0))
+        rows.insert(Response.answering(assignment, answer="x", canonical="x", response_ms=1, played={}, created=T0))
 
 
 def test_count_rating_adds_one_and_one_swapped_when_swapped(study):
@@ -280,9 +280,9 @@ def test_completion_counts_match_the_orm_counts(study):
     Assignment.objects.filter(pk=pending[0].pk).update(answered=T0)
     Assignment.objects.filter(pk=pending[1].pk).update(withdrawn=True)
     for assignment, correct in ((pending[0], False), (rows.assignments(other)[0], False)):
-        Response.objects.create(
-            assignment=assignment, answer="x", canonical="x", correct=correct, response_ms=1, played={}, created=T0
-        )
+        Response.answering(
+            assignment, answer="x", canonical="x", correct=correct, response_ms=1, played={}, created=T0
+        ).save()
     remaining = Assignment.objects.filter(session=session, answered__isnull=True, withdrawn=False).count()
     failures = Response.objects.filter(assignment__session=session, correct=False).count()
     assert rows.completion_counts(session) == (remaining, failures) == (len(pending) - 2, 1)
@@ -291,8 +291,8 @@ def test_completion_counts_match_the_orm_counts(study):
 
 
 def _response(assignment, answer="left") -> Response:
-    return Response(
-        assignment=assignment, answer=answer, canonical="first", correct=None, response_ms=900,
+    return Response.answering(
+        assignment, answer=answer, canonical="first", correct=None, response_ms=900,
         played={"left": 2.0}, created=T0,
     )  # fmt: skip
 

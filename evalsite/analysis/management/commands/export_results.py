@@ -9,7 +9,8 @@ from pathlib import Path
 
 from django.core.management.base import BaseCommand, CommandError
 
-from evalsite.analysis.results import responses_csv, responses_json, results_build, results_csv
+from evalsite.analysis.export import responses_csv_chunks, responses_json_chunks
+from evalsite.analysis.results import results_build, results_csv
 from evalsite.analysis.table import Filters
 from evalsite.stats.inference import CI_METHODS
 from evalsite.studies.models import Study
@@ -35,20 +36,24 @@ class Command(BaseCommand):
             raise CommandError(f"{output.parent} is not a directory: create it first", returncode=2)
         filters = Filters(include_failed_attention=include_failed_attention)
         if responses:
-            text = (
-                responses_csv(study, filters)
+            chunks = (
+                responses_csv_chunks(study, filters)
                 if format == "csv"
-                else json.dumps(responses_json(study, filters), indent=1)
+                else responses_json_chunks(study, filters, indent=1)
             )
         else:
             result = results_build(study, filters, ci_method=ci)
-            text = results_csv(result) if format == "csv" else json.dumps(result, indent=1)
+            chunks = [results_csv(result) if format == "csv" else json.dumps(result, indent=1)]
         # Written beside the target and renamed: a failed export never leaves half a file.
         try:
             fd, staged = tempfile.mkstemp(dir=output.parent, prefix=f".{output.name}.")
-            with os.fdopen(fd, "w", encoding="utf-8", newline="") as handle:
-                handle.write(text)
-            os.replace(staged, output)
+            try:
+                with os.fdopen(fd, "w", encoding="utf-8", newline="") as handle:
+                    handle.writelines(chunks)
+                os.replace(staged, output)
+            except BaseException:
+                Path(staged).unlink(missing_ok=True)
+                raise
         except OSError as error:
             raise CommandError(f"cannot write {output}: {error.strerror}", returncode=2) from None
         self.stdout.write(f"wrote {output}")
