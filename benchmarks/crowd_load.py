@@ -267,7 +267,10 @@ async def participant(number: int, port: int, slug: str, stats: Stats, deadline:
                     stats,
                     "sessions",
                     connection.request(
-                        "POST", f"/api/v1/studies/{slug}/sessions", {"participant_id": pid, "consent": True}
+                        "POST",
+                        f"/api/v1/studies/{slug}/sessions",
+                        # The bot's browser key: a retried start resumes its own session.
+                        {"participant_id": pid, "consent": True, "browser_key": f"key-{pid}"},
                     ),
                 )
             except ConnectionError:

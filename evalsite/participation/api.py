@@ -14,7 +14,7 @@ from django.views.decorators.cache import never_cache
 from django.views.decorators.csrf import csrf_exempt
 
 from evalsite.core.errors import ApiError, BadRequest, NotFound, PayloadTooLarge
-from evalsite.participation import selectors, services
+from evalsite.participation import resume, selectors, services
 from evalsite.participation.openapi import openapi_document
 from evalsite.studies.models import Study
 
@@ -79,10 +79,14 @@ def sessions_create(request, body, slug):
         consent=body.get("consent"),
         platform=body.get("platform"),
         user_agent=request.META.get("HTTP_USER_AGENT", ""),
+        browser_key=body.get("browser_key"),
+        resume_code=body.get("resume_code"),
     )
     session = start.session
     payload = {"session": session.token, "items_total": selectors.progress(session)["total"], "resumed": start.resumed}
-    if not session.is_active:
+    if session.is_active:
+        payload["resume_code"] = resume.resume_code(session.token)
+    else:
         completion = services.completion_for(session)
         payload.update(completion_code=completion.code, redirect_url=completion.redirect_url)
     return JsonResponse(payload, status=200 if start.resumed else 201)

@@ -31,6 +31,9 @@ class Session(models.Model):
     status = models.CharField(max_length=20, choices=Status.choices, default=Status.ACTIVE)
     seed = models.BigIntegerField(help_text="Seeds this participant's item order.")
     user_agent = models.CharField(max_length=400, blank=True)
+    browser_key_hash = models.CharField(
+        max_length=64, blank=True, editable=False, help_text="SHA-256 of the starting browser's key (resume.py)."
+    )
     started = models.DateTimeField()
     last_seen = models.DateTimeField()
     finished = models.DateTimeField(null=True, blank=True)

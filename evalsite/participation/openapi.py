@@ -114,6 +114,8 @@ def openapi_document() -> dict:
                                 "participant_id": {"type": "string", "minLength": 1, "maxLength": 200},
                                 "platform": {"type": "object", "additionalProperties": {"type": "string"}},
                                 "consent": {"type": "boolean"},
+                                "browser_key": {"type": "string", "minLength": 1, "maxLength": 200},
+                                "resume_code": {"type": "string", "minLength": 1, "maxLength": 200},
                             },
                         }
                     ),
@@ -126,6 +128,7 @@ def openapi_document() -> dict:
                                     "session": {"type": "string"},
                                     "items_total": {"type": "integer"},
                                     "resumed": {"type": "boolean"},
+                                    "resume_code": {"type": "string"},
                                     "completion_code": {"type": "string"},
                                     "redirect_url": {"type": "string"},
                                 },

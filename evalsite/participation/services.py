@@ -19,7 +19,7 @@ from django.utils import timezone
 
 from evalsite.core.errors import BadRequest, Conflict, NotFound
 from evalsite.participation import assignment as alloc
-from evalsite.participation import rows, rules
+from evalsite.participation import resume, rows, rules
 from evalsite.participation.models import Assignment, PlaybackEvent, Response, Session
 from evalsite.participation.signals import session_finished
 from evalsite.studies.models import Item, Study
@@ -55,11 +55,17 @@ def session_start(
     user_agent: str = "",
     now: dt.datetime | None = None,
     seed: int | None = None,
+    browser_key: str | None = None,
+    resume_code: str | None = None,
 ) -> SessionStart:
     """Start a participant's session (or resume their unfinished one) and assign its items.
 
-    A participant who declined consent gets a session in status ``no_consent`` and no items.
-    Raises ``Conflict`` for a second participation, a closed or a full study.
+    An unfinished session resumes only for proof that the request comes from its participant
+    (``browser_key``, ``resume_code`` or Prolific's ``SESSION_ID``: resume.py). A participant who
+    declines consent gets a session in status ``no_consent`` and no items; it blocks nothing, so
+    someone declining with another's id cannot lock them out, and a later start with consent
+    takes its place. Raises ``Conflict`` for a second participation, a session open elsewhere, a
+    closed or a full study.
     """
     now = _now(now)
     if not isinstance(participant_id, str) or not participant_id.strip() or "\x00" in participant_id:
@@ -69,6 +75,9 @@ def session_start(
         raise BadRequest(f"participant_id is longer than {MAX_PARTICIPANT_ID} characters", code="invalid_participant")
     if not isinstance(consent, bool):
         raise BadRequest("consent must be true or false", code="invalid_consent")
+    for name, value in (("browser_key", browser_key), ("resume_code", resume_code)):
+        if value is not None and (not isinstance(value, str) or not 0 < len(value) <= resume.MAX_KEY):
+            raise BadRequest(f"{name} must be a string of 1 to {resume.MAX_KEY} characters", code=f"invalid_{name}")
     platform = platform or {}
     if not isinstance(platform, dict) or not all(
         isinstance(v, str | int) and "\x00" not in str(k) + str(v) for k, v in platform.items()
@@ -79,14 +88,27 @@ def session_start(
     with transaction.atomic():
         study = _lock_study(study)
         existing = rows.session_of(study, participant_id)
+        if existing is not None and existing.status == Session.Status.NO_CONSENT:
+            if not consent:
+                return SessionStart(existing, resumed=True)  # declined again: the same answer
+            existing.delete()  # a decline holds nothing (no items, no answers): consent replaces it
+            existing = None
         if existing is not None:
-            if existing.is_active:
-                existing.last_seen = now
-                existing.save(update_fields=["last_seen"])
-                return SessionStart(existing, resumed=True)
-            raise Conflict(
-                f"participant {participant_id!r} has already taken part in this study", code="already_participated"
-            )
+            if not existing.is_active:
+                raise Conflict(
+                    f"participant {participant_id!r} has already taken part in this study",
+                    code="already_participated",
+                )
+            prolific = study.platform == Study.Platform.PROLIFIC
+            if not resume.may_resume(existing, key=browser_key, code=resume_code, platform=platform, prolific=prolific):
+                raise Conflict(
+                    "this participant has a session open in another browser: continue it there, or enter "
+                    "the resume code shown on that page",
+                    code="session_elsewhere",
+                )
+            existing.last_seen = now
+            existing.save(update_fields=["last_seen"])
+            return SessionStart(existing, resumed=True)
         if not study.is_open:
             raise Conflict(f"study {study.slug!r} is closed", code="study_closed")
         seed = secrets.randbits(63) if seed is None else seed
@@ -98,6 +120,7 @@ def session_start(
             user_agent=user_agent[:400],
             started=now,
             last_seen=now,
+            browser_key_hash=resume.key_hash(browser_key) if browser_key else "",
         )
         if not consent:
             session.status = Session.Status.NO_CONSENT

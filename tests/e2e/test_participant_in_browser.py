@@ -158,6 +158,32 @@ def test_a_reload_resumes_the_session(page, live_server, clip_library, media_roo
     assert Session.objects.count() == 1
 
 
+def test_another_browser_needs_the_resume_code(page, browser, live_server, clip_library, media_root, screenshot_dir):
+    add_stimuli(clip_library, systems=["full"], sentences=["s1", "s2"], emotions=["sad"], seconds=1.0)
+    study = create_study(kind="realism", systems=["full"], sentences=["s1", "s2"], emotions=["sad"])
+    url = f"{live_server.url}/s/{study.slug}/?participant=two-devices"  # no per-submission id
+    page.goto(url)
+    page.click("#consent-yes")
+    page.wait_for_selector("#instructions:not([hidden])")
+    code = page.locator("#resume-code").inner_text()
+    assert page.locator("#resume-note").is_visible() and len(code) == 11
+    phone = browser.new_context(viewport={"width": 390, "height": 844}, is_mobile=True, has_touch=True, bypass_csp=True)
+    other = phone.new_page()
+    other.goto(url)
+    other.click("#consent-yes")
+    other.wait_for_selector("#elsewhere:not([hidden])")  # the participant id alone is not enough
+    other.fill("#resume-input", "WRONG-CODE1")
+    other.click("#resume-form button")
+    other.wait_for_function("document.querySelector('#status').textContent.includes('does not match')")
+    other.screenshot(path=str(screenshot_dir / "resume-elsewhere-phone.png"), full_page=True)
+    other.fill("#resume-input", code.lower())
+    other.click("#resume-form button")
+    other.wait_for_selector("#task:not([hidden])")
+    assert other.locator("#resume-code").inner_text() == code
+    assert Session.objects.count() == 1
+    phone.close()
+
+
 def test_phone_layout(browser, live_server, clip_library, media_root, screenshot_dir):
     add_stimuli(clip_library, systems=["base", "full"], sentences=["s1"], emotions=["happy"], seconds=1.0)
     study = create_study(

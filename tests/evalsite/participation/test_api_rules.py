@@ -7,6 +7,7 @@ import itertools
 import pytest
 
 from evalsite.participation.models import Assignment, PlaybackEvent, Response, Session
+from evalsite.participation.resume import resume_code
 from tests.evalsite.factories import add_stimuli, create_study
 
 pytestmark = pytest.mark.django_db
@@ -25,7 +26,9 @@ def post(client, url, body):
 
 
 def start(client, study, participant="p1"):
-    answer = post(client, f"/api/v1/studies/{study.slug}/sessions", {"participant_id": participant, "consent": True})
+    """A session started by a browser whose key is ``k`` and the participant's number."""
+    body = {"participant_id": participant, "consent": True, "browser_key": f"k{participant[1:]}"}
+    answer = post(client, f"/api/v1/studies/{study.slug}/sessions", body)
     assert answer.status_code == 201
     return answer.json()["session"]
 
@@ -184,8 +187,11 @@ def test_an_unfinished_session_resumes_where_it_left_off(client, study):
         f"/api/v1/sessions/{token}/responses",
         {"item": item["id"], "answer": "none", "response_ms": 1, "played": watched(item)},
     )
-    again = post(client, f"/api/v1/studies/{study.slug}/sessions", {"participant_id": "p1", "consent": True})
-    assert again.status_code == 200 and again.json() == {"session": token, "items_total": 2, "resumed": True}
+    again = post(
+        client, f"/api/v1/studies/{study.slug}/sessions", {"participant_id": "p1", "consent": True, "browser_key": "k1"}
+    )
+    assert again.status_code == 200
+    assert again.json() == {"session": token, "items_total": 2, "resumed": True, "resume_code": resume_code(token)}
     following = current(client, token)
     assert following["id"] != item["id"]
 

@@ -121,7 +121,7 @@ def test_failed_attention_check_gets_its_own_code(client, clip_library, media_ro
     assert list(study.items.filter(role=Item.Role.TEST).values_list("complete_ratings", flat=True)) == [1, 1]
 
 
-def test_declining_consent_gets_the_no_consent_code_and_no_items(client, clip_library, media_root):
+def test_declining_consent_gets_the_no_consent_code_and_no_items_and_blocks_nothing(client, clip_library, media_root):
     add_stimuli(clip_library, systems=["full"], sentences=["s1"], emotions=["neutral"])
     study = create_study(kind="realism", systems=["full"], sentences=["s1"], emotions=["neutral"])
     answer = client.post(
@@ -137,4 +137,6 @@ def test_declining_consent_gets_the_no_consent_code_and_no_items(client, clip_li
         {"participant_id": "p", "consent": True},
         content_type="application/json",
     )
-    assert again.status_code == 409 and again.json()["error"] == "already_participated"
+    # A decline blocks nothing: someone declining with another's id cannot lock them out.
+    assert again.status_code == 201 and "completion_code" not in again.json()
+    assert again.json()["items_total"] == 1 and again.json()["session"] != answer.json()["session"]

@@ -362,7 +362,7 @@ def test_copies_of_one_session_start_at_once_make_one_session(study):
     for participant in ("p1", "p2", "p3"):
         starts = _at_once(
             lambda participant=participant: services.session_start(
-                study=study, participant_id=participant, consent=True, now=T0
+                study=study, participant_id=participant, consent=True, now=T0, browser_key=f"key-{participant}"
             ),
             copies=4,
         )

@@ -49,8 +49,12 @@ def _call(base: str, method: str, path: str, body: dict | None = None) -> tuple[
 
 def play(base: str, study: Study, number: int, careless: float, progress) -> str:
     rng = np.random.default_rng(number)
+    pid = f"crowd-{number}"
     status, body = _call(
-        base, "POST", f"/api/v1/studies/{study.slug}/sessions", {"participant_id": f"crowd-{number}", "consent": True}
+        base,
+        "POST",
+        f"/api/v1/studies/{study.slug}/sessions",
+        {"participant_id": pid, "consent": True, "browser_key": pid},
     )
     if status not in (200, 201):
         return body.get("error", str(status))

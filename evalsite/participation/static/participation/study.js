@@ -8,6 +8,18 @@
   const api = "/api/v1";
   const $ = (id) => document.getElementById(id);
   const storageKey = (pid) => `vtts:${config.slug}:${pid}`;
+  // This browser's key for the participant's session: the server resumes a session only for the
+  // browser that started it (or for its resume code), so a participant id alone cannot take it over.
+  function browserKey(pid) {
+    const name = `${storageKey(pid)}:key`;
+    let key = localStorage.getItem(name);
+    if (!key) {
+      const bytes = crypto.getRandomValues(new Uint8Array(32));
+      key = btoa(String.fromCharCode(...bytes)).replace(/[+/=]/g, (c) => ({ "+": "-", "/": "_", "=": "" })[c]);
+      localStorage.setItem(name, key);
+    }
+    return key;
+  }
   let participant = config.participant;
   let token = null;
   let current = null; // {item, shownAt, played: {slot: seconds}, ended: Set}
@@ -72,6 +84,7 @@
 
   function finish(code, redirectUrl) {
     localStorage.removeItem(storageKey(participant));
+    $("resume-note").hidden = true;
     $("completion-code").textContent = code;
     show("done");
     if (redirectUrl) {
@@ -81,18 +94,25 @@
     }
   }
 
-  async function start(consent) {
+  async function start(consent, resumeCode) {
     status("");
-    const result = await call("POST", `/studies/${config.slug}/sessions`, {
-      participant_id: participant,
-      platform: config.platform,
-      consent,
-    });
+    const body = { participant_id: participant, platform: config.platform, consent, browser_key: browserKey(participant) };
+    if (resumeCode) body.resume_code = resumeCode;
+    const result = await call("POST", `/studies/${config.slug}/sessions`, body);
     if (!result.ok) {
+      if (result.data.error === "session_elsewhere") {
+        show("elsewhere");
+        if (resumeCode) status("That resume code does not match this participant's session; please check it.");
+        return;
+      }
       status(result.data.message || "Something went wrong; please try again.");
       return;
     }
     token = result.data.session;
+    if (result.data.resume_code) {
+      $("resume-code").textContent = result.data.resume_code;
+      $("resume-note").hidden = false;
+    }
     if (result.data.completion_code !== undefined) {
       finish(result.data.completion_code, result.data.redirect_url);
       return;
@@ -270,6 +290,11 @@
   $("consent-yes").addEventListener("click", () => start(true));
   $("consent-no").addEventListener("click", () => start(false));
   $("start").addEventListener("click", next);
+  $("resume-form").addEventListener("submit", (event) => {
+    event.preventDefault();
+    const code = $("resume-input").value.trim();
+    if (code) start(true, code);
+  });
   $("identify-form").addEventListener("submit", (event) => {
     event.preventDefault();
     participant = $("participant-id").value.trim();
