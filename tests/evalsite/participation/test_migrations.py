@@ -11,13 +11,13 @@ from evalsite.participation.models import Response
 from tests.evalsite.factories import add_stimuli, create_study, take_study
 
 BEFORE_COPIES = ("participation", "0002_reservation_indexes")
-COPIES = ("participation", "0003_response_copies")
 
 
-def _migrate(target) -> None:
+def _migrate(target=None) -> None:
+    """To ``target``, or (None) to the latest migration of every app, as the other tests expect."""
     executor = MigrationExecutor(connection)
     executor.loader.build_graph()
-    executor.migrate([target])
+    executor.migrate([target] if target else executor.loader.graph.leaf_nodes())
 
 
 @pytest.mark.django_db(transaction=True)
@@ -36,7 +36,7 @@ def test_responses_stored_before_the_copies_get_their_assignments_values(clip_li
             columns = {c.name for c in connection.introspection.get_table_description(cursor, Response._meta.db_table)}
         assert "session_id" not in columns and "swapped" not in columns
     finally:
-        _migrate(COPIES)
+        _migrate()
     assert Response.objects.count() == stored
     disagree = ~Q(session_id=F("assignment__session_id")) | ~Q(item_id=F("assignment__item_id"))
     disagree |= ~Q(swapped=F("assignment__swapped")) | ~Q(study_id=F("assignment__session__study_id"))
