@@ -13,9 +13,10 @@ class ApiError(Exception):
     status = 400
     code = "bad_request"
 
-    def __init__(self, message: str, *, code: str | None = None):
+    def __init__(self, message: str, *, code: str | None = None, headers: dict | None = None):
         super().__init__(message)
         self.message = message
+        self.headers = headers or {}  # e.g. a 405's Allow
         if code is not None:
             self.code = code
 
@@ -46,6 +47,11 @@ class Conflict(ApiError):
 class PayloadTooLarge(ApiError):
     status = 413
     code = "payload_too_large"
+
+
+class UnsupportedMediaType(ApiError):
+    status = 415
+    code = "unsupported_media_type"
 
 
 class ServiceUnavailable(ApiError):

@@ -21,7 +21,7 @@ class ApiErrorMiddleware:
 
     def process_exception(self, request, exception):
         if isinstance(exception, ApiError):
-            return JsonResponse(exception.as_json(), status=exception.status)
+            return JsonResponse(exception.as_json(), status=exception.status, headers=exception.headers)
         if isinstance(exception, OperationalError | InterfaceError) and request.path.startswith("/api/"):
             # The database is unreachable (restarting, failing over): the request's transaction
             # was rolled back, unless the failure hit its very commit; either way the client

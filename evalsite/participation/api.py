@@ -7,13 +7,13 @@ exempt from CSRF (there is no ambient credential for another site to ride on).
 from __future__ import annotations
 
 import functools
-import json
 
 from django.http import JsonResponse
 from django.views.decorators.cache import never_cache
 from django.views.decorators.csrf import csrf_exempt
 
-from evalsite.core.errors import ApiError, BadRequest, NotFound, PayloadTooLarge
+from evalsite.core import jsonbody
+from evalsite.core.errors import ApiError, NotFound, PayloadTooLarge, UnsupportedMediaType
 from evalsite.participation import resume, selectors, services
 from evalsite.participation.openapi import openapi_document
 from evalsite.studies.models import Study
@@ -35,26 +35,35 @@ def api_view(*methods: str):
         @never_cache
         def wrapper(request, *args, **kwargs):
             if request.method not in methods:
-                raise MethodNotAllowed(f"{request.method} is not allowed here; use {' or '.join(methods)}")
+                raise MethodNotAllowed(
+                    f"{request.method} is not allowed here; use {' or '.join(methods)}",
+                    headers={"Allow": ", ".join(methods)},
+                )
             body = None
             if request.method == "POST":
+                _require_json(request)
                 length = int(request.META.get("CONTENT_LENGTH") or 0)
                 if length > MAX_BODY_BYTES:
                     raise PayloadTooLarge(f"the body has {length} bytes; the limit is {MAX_BODY_BYTES}")
                 raw = request.read(MAX_BODY_BYTES + 1)
                 if len(raw) > MAX_BODY_BYTES:
                     raise PayloadTooLarge(f"the body is over the limit of {MAX_BODY_BYTES} bytes")
-                try:
-                    body = json.loads(raw or b"{}")
-                except (ValueError, UnicodeDecodeError) as error:
-                    raise BadRequest(f"the body is not JSON: {error}", code="malformed_json") from None
-                if not isinstance(body, dict):
-                    raise BadRequest("the body must be a JSON object", code="malformed_json")
+                body = jsonbody.parse(raw)
             return view(request, body, *args, **kwargs)
 
         return wrapper
 
     return decorate
+
+
+def _require_json(request) -> None:
+    """POST bodies must say they are JSON. A text/plain POST is a cross-origin "simple request"
+    that a browser sends from any site without asking first; application/json needs a preflight,
+    which this site never grants. An empty body (``complete`` needs none) may omit the type."""
+    media = request.content_type or ""
+    if media != "application/json" and (media or int(request.META.get("CONTENT_LENGTH") or 0)):
+        message = f"the body is {media or 'untyped'}; send it as application/json"
+        raise UnsupportedMediaType(message, headers={"Accept-Post": "application/json"})
 
 
 def _session(token: str):

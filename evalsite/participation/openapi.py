@@ -85,6 +85,7 @@ def _errors(*statuses: int) -> dict:
         405: "method not allowed",
         409: "conflict with the session's state",
         413: "body too large",
+        415: "body not sent as application/json",
     }
     return {str(s): _json({"$ref": "#/components/schemas/Error"}, text[s]) for s in statuses}
 
@@ -136,7 +137,7 @@ def openapi_document() -> dict:
                             "session started (without consent: finished at once, with the no-consent code)",
                         ),
                         "200": {"description": "an unfinished session resumed (same body)"},
-                        **_errors(400, 404, 405, 409, 413),
+                        **_errors(400, 404, 405, 409, 413, 415),
                     },
                 }
             },
@@ -180,7 +181,7 @@ def openapi_document() -> dict:
                             },
                             "recorded; next is what GET next would now answer (the next item, served)",
                         ),
-                        **_errors(400, 404, 405, 409, 413),
+                        **_errors(400, 404, 405, 409, 413, 415),
                     },
                 }
             },
@@ -200,7 +201,7 @@ def openapi_document() -> dict:
                             },
                             "the code (the same again on a repeated call)",
                         ),
-                        **_errors(404, 405, 409, 413),
+                        **_errors(404, 405, 409, 413, 415),
                     },
                 }
             },
@@ -220,7 +221,7 @@ def openapi_document() -> dict:
                             },
                         }
                     ),
-                    "responses": {"201": _json({"type": "object"}, "logged"), **_errors(400, 404, 405, 413)},
+                    "responses": {"201": _json({"type": "object"}, "logged"), **_errors(400, 404, 405, 413, 415)},
                 }
             },
         },
