@@ -59,9 +59,10 @@ def api_view(*methods: str):
 def _require_json(request) -> None:
     """POST bodies must say they are JSON. A text/plain POST is a cross-origin "simple request"
     that a browser sends from any site without asking first; application/json needs a preflight,
-    which this site never grants. An empty body (``complete`` needs none) may omit the type."""
+    which this site never grants. An empty body (``complete`` needs none) may have any type:
+    there is nothing to read, and WSGI servers label a missing type text/plain."""
     media = request.content_type or ""
-    if media != "application/json" and (media or int(request.META.get("CONTENT_LENGTH") or 0)):
+    if media != "application/json" and int(request.META.get("CONTENT_LENGTH") or 0):
         message = f"the body is {media or 'untyped'}; send it as application/json"
         raise UnsupportedMediaType(message, headers={"Accept-Post": "application/json"})
 
@@ -133,7 +134,9 @@ def session_responses(request, body, token):
 @api_view("POST")
 def session_complete(request, body, token):
     completion = services.session_complete(session=_session(token))
-    return JsonResponse({"completion_code": completion.code, "redirect_url": completion.redirect_url})
+    return JsonResponse(
+        {"completion_code": completion.code, "redirect_url": completion.redirect_url, "outcome": completion.status}
+    )
 
 
 @api_view("POST")

@@ -23,6 +23,7 @@ class Session(models.Model):
         COMPLETED = "completed", "completed"
         FAILED_ATTENTION = "failed_attention", "failed attention checks"
         NO_CONSENT = "no_consent", "declined consent"
+        EXPIRED = "expired", "places given to others while away, nothing answered"
 
     study = models.ForeignKey(Study, on_delete=models.PROTECT, related_name="sessions")
     token = models.CharField(max_length=64, unique=True, default=session_token, editable=False)

@@ -193,10 +193,11 @@ def openapi_document() -> dict:
                         "200": _json(
                             {
                                 "type": "object",
-                                "required": ["completion_code", "redirect_url"],
+                                "required": ["completion_code", "redirect_url", "outcome"],
                                 "properties": {
                                     "completion_code": {"type": "string"},
                                     "redirect_url": {"type": "string"},
+                                    "outcome": {"enum": ["completed", "failed_attention", "expired"]},
                                 },
                             },
                             "the code (the same again on a repeated call)",

@@ -418,6 +418,7 @@ def completion_for(session: Session) -> Completion:
         Session.Status.COMPLETED: study.code_completed,
         Session.Status.FAILED_ATTENTION: study.code_failed_attention,
         Session.Status.NO_CONSENT: study.code_no_consent,
+        Session.Status.EXPIRED: study.code_expired or study.code_no_consent,
     }[session.status]
     template = study.completion_url or (
         "https://app.prolific.com/submissions/complete?cc={code}" if study.platform == Study.Platform.PROLIFIC else ""
@@ -429,6 +430,9 @@ def completion_for(session: Session) -> Completion:
 
 def session_complete(*, session: Session, now: dt.datetime | None = None) -> Completion:
     """Finish a session whose items are all answered; the attention checks choose the code.
+
+    A session that answered no rated item (its places all went to others while it was away,
+    with none to replace them) did not complete the study: it ends ``expired``, with that code.
 
     Idempotent: a finished session gets its code again (a lost redirect must not cost a
     participant their reward).
@@ -443,8 +447,12 @@ def session_complete(*, session: Session, now: dt.datetime | None = None) -> Com
             if remaining:
                 raise Conflict(f"{remaining} item(s) are still to be answered", code="not_finished")
             failed = failures > session.study.max_attention_failures
-            session.status = Session.Status.FAILED_ATTENTION if failed else Session.Status.COMPLETED
-            if failed:
+            rated = session.assignments.filter(rules.answered_q(), item__role=Item.Role.TEST).exists()
+            if not rated:
+                session.status = Session.Status.EXPIRED
+            else:
+                session.status = Session.Status.FAILED_ATTENTION if failed else Session.Status.COMPLETED
+            if failed and rated:
                 _take_back_ratings(session)
             session.finished = now
             session.last_seen = now

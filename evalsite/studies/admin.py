@@ -149,6 +149,7 @@ class StudyAdmin(admin.ModelAdmin):
                     "code_completed",
                     "code_failed_attention",
                     "code_no_consent",
+                    "code_expired",
                     "max_attention_failures",
                 ]
             },

@@ -140,6 +140,12 @@ class Study(models.Model):
     code_completed = models.CharField(max_length=40)
     code_failed_attention = models.CharField(max_length=40)
     code_no_consent = models.CharField(max_length=40)
+    code_expired = models.CharField(
+        max_length=40,
+        blank=True,
+        help_text="For a participant whose places all went to others while they were away, having "
+        "answered nothing. Blank: the no-consent code (on Prolific, the participant returns the study).",
+    )
     # Sequential stopping (docs/results-format.md): the analysis' anytime-valid confidence
     # sequences are checked as participants finish; the study closes itself once the rule holds.
     stopping_rule = models.CharField(max_length=10, choices=Stopping.choices, default=Stopping.NONE)

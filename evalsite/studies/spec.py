@@ -144,6 +144,12 @@ def plan_study(spec: dict) -> StudyPlan:
         codes = {}
     elif len({codes["completed"], codes["failed_attention"], codes["no_consent"]}) < 3:
         problems.append("the three completion codes must differ")
+    elif "expired" in codes and (
+        not isinstance(codes["expired"], str)
+        or not 0 < len(codes["expired"]) <= 40
+        or codes["expired"] in (codes["completed"], codes["failed_attention"])
+    ):
+        problems.append("'codes.expired' (optional) must be a string of 1-40 characters unlike the other codes")
     texts = spec.get("texts", {}) if isinstance(spec.get("texts", {}), dict) else {}
     platform = spec.get("platform", Study.Platform.PROLIFIC)
     if platform not in Study.Platform.values:
@@ -206,6 +212,7 @@ def plan_study(spec: dict) -> StudyPlan:
         "code_completed": codes["completed"],
         "code_failed_attention": codes["failed_attention"],
         "code_no_consent": codes["no_consent"],
+        "code_expired": codes.get("expired", ""),
         "stopping_rule": stopping.get("rule", "none"),
         "stopping_precision": stopping.get("precision"),
         "adaptive_assignment": bool(stopping.get("adaptive", False)),

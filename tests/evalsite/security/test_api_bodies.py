@@ -88,8 +88,9 @@ def test_bodies_not_sent_as_json_are_415_and_read_not_at_all(client, study, cont
     assert not Session.objects.exists()
 
 
-def test_completing_with_no_body_and_no_type_is_still_fine(client, token):
-    answer = client.generic("POST", f"/api/v1/sessions/{token}/complete")
+@pytest.mark.parametrize("content_type", ["", "text/plain"])  # WSGI servers label a missing type text/plain
+def test_completing_with_no_body_is_fine_whatever_its_type(client, token, content_type):
+    answer = client.generic("POST", f"/api/v1/sessions/{token}/complete", b"", content_type=content_type)
     assert answer.status_code == 409 and answer.json()["error"] == "not_finished"  # read, not refused
 
 

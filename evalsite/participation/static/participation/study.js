@@ -82,9 +82,23 @@
     document.querySelector(".progress-text").textContent = `${progress.done} of ${progress.total} done`;
   }
 
-  function finish(code, redirectUrl) {
+  // What the participant is told beside their code, by how the session ended.
+  const OUTCOMES = {
+    expired: ["Your places were given to others",
+      "You were away longer than the study holds a place, and every item you had went to other participants before you answered one. Please return the study on your platform with this code."],
+    failed_attention: ["Thank you for your time",
+      "Some of the check items were not answered as they asked, so your answers cannot be used."],
+  };
+
+  function finish(code, redirectUrl, outcome) {
     localStorage.removeItem(storageKey(participant));
     $("resume-note").hidden = true;
+    const told = OUTCOMES[outcome];
+    if (told) {
+      $("done-heading").textContent = told[0];
+      $("outcome-note").textContent = told[1];
+      $("outcome-note").hidden = false;
+    }
     $("completion-code").textContent = code;
     show("done");
     if (redirectUrl) {
@@ -235,7 +249,7 @@
     setProgress(shown.progress);
     if (shown.item === null) {
       const done = await call("POST", `/sessions/${token}/complete`);
-      if (done.ok) finish(done.data.completion_code, done.data.redirect_url);
+      if (done.ok) finish(done.data.completion_code, done.data.redirect_url, done.data.outcome);
       else status(done.data.message);
       return;
     }
