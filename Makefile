@@ -5,7 +5,8 @@ BIN := $(VENV)/bin
 HOST ?= 127.0.0.1
 PORT ?= 8000
 # The local demo serves plain HTTP on loopback, so secure-only cookies and the HTTPS redirect are off.
-DEMO_ENV := DJANGO_HTTPS=0
+# The demo's simulated crowd (make demo-crowd) comes from one address: no per-address start limit.
+DEMO_ENV := DJANGO_HTTPS=0 EVALSITE_STARTS_PER_ADDRESS=0
 
 # The embedded default data: the default actor's corpus, its four voices, the demo studies.
 # DEMO_SIZE=small builds a smaller corpus (4 sentences per emotion, 192 px) under var/demo-small,

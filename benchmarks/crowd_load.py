@@ -81,6 +81,9 @@ def environment(url: str) -> dict:
         "DJANGO_SECRET_KEY": "load-" + "k" * 50,
         "DJANGO_SETTINGS_MODULE": "evalsite.settings",
         "DJANGO_LOG_LEVEL": "ERROR",
+        # Every bot comes from loopback; the limits are measured on their own (tests).
+        "EVALSITE_STARTS_PER_ADDRESS": "0",
+        "EVALSITE_STARTS_PER_STUDY": "0",
     }
 
 

@@ -12,6 +12,8 @@ import os
 import secrets
 from pathlib import Path
 
+from django.core.exceptions import ImproperlyConfigured
+
 from evalsite.dburl import parse_database_url, sqlite_config
 
 BASE_DIR = Path(__file__).resolve().parent.parent
@@ -111,6 +113,30 @@ MIDDLEWARE = [
 # pair out for 15 minutes (django-axes; attempts are rows in the database, shared by all workers).
 AUTHENTICATION_BACKENDS = ["axes.backends.AxesStandaloneBackend", "django.contrib.auth.backends.ModelBackend"]
 AXES_FAILURE_LIMIT = int(os.environ.get("EVALSITE_LOGIN_FAILURE_LIMIT", 5))
+
+
+# Session starts (participation/ratelimit.py): "N/SECONDS", or "0" for no limit. Per address: a
+# participant starts once and resumes a few times; a lab or campus behind one address starts
+# more. Per study: far above Prolific's launch rate for a study of thousands (docs/reliability.md).
+def _rate_limit(name: str, default: str) -> tuple[int, int] | None:
+    """``"30/60"`` -> (30, 60): at most 30 in any fixed 60-second window; ``"0"`` -> None."""
+    text = os.environ.get(name, default).strip()
+    if text in ("0", ""):
+        return None
+    count, _, seconds = text.partition("/")
+    try:
+        limit = (int(count), int(seconds or 60))
+    except ValueError:
+        limit = (0, 0)
+    if min(limit) < 1:
+        raise ImproperlyConfigured(f"{name}={text!r}: give N/SECONDS with both at least 1, or 0 for no limit")
+    return limit
+
+
+EVALSITE_STARTS_PER_ADDRESS = _rate_limit("EVALSITE_STARTS_PER_ADDRESS", "30/60")
+EVALSITE_STARTS_PER_STUDY = _rate_limit("EVALSITE_STARTS_PER_STUDY", "600/60")
+# Behind a reverse proxy, the header holding the client's address (e.g. HTTP_X_FORWARDED_FOR).
+EVALSITE_CLIENT_ADDRESS_HEADER = os.environ.get("EVALSITE_CLIENT_ADDRESS_HEADER", "")
 AXES_COOLOFF_TIME = 0.25  # hours
 AXES_LOCKOUT_PARAMETERS = [["username", "ip_address"]]
 AXES_RESET_ON_SUCCESS = True

@@ -15,6 +15,14 @@ def _empty_cache():
     yield
 
 
+@pytest.fixture(autouse=True)
+def _no_start_limits(settings):
+    """Tests start many sessions from one address within seconds; the rate limits' own tests
+    (tests/evalsite/security/test_rate_limits.py) set them again."""
+    settings.EVALSITE_STARTS_PER_ADDRESS = None
+    settings.EVALSITE_STARTS_PER_STUDY = None
+
+
 @pytest.fixture
 def rng() -> np.random.Generator:
     """A seeded generator, so that every numerical test is deterministic."""

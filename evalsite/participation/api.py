@@ -9,12 +9,13 @@ from __future__ import annotations
 import functools
 
 from django.http import JsonResponse
+from django.utils import timezone
 from django.views.decorators.cache import never_cache
 from django.views.decorators.csrf import csrf_exempt
 
 from evalsite.core import jsonbody
 from evalsite.core.errors import ApiError, NotFound, PayloadTooLarge, UnsupportedMediaType
-from evalsite.participation import resume, selectors, services
+from evalsite.participation import ratelimit, resume, selectors, services
 from evalsite.participation.openapi import openapi_document
 from evalsite.studies.models import Study
 
@@ -83,8 +84,10 @@ def _study(slug: str) -> Study:
 
 @api_view("POST")
 def sessions_create(request, body, slug):
+    study = _study(slug)
+    ratelimit.check_start(request, study.pk, timezone.now())
     start = services.session_start(
-        study=_study(slug),
+        study=study,
         participant_id=body.get("participant_id"),
         consent=body.get("consent"),
         platform=body.get("platform"),

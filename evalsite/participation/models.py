@@ -156,3 +156,18 @@ class PlaybackEvent(models.Model):
 
     def __str__(self) -> str:
         return f"{self.session}: {self.event} {self.slot}"
+
+
+class StartWindow(models.Model):
+    """How many session starts one key (a client address's hash, a study) made in one window of
+    time; see ratelimit.py."""
+
+    name = models.CharField(max_length=80)
+    bucket = models.BigIntegerField(help_text="Seconds since the epoch divided by the limit's window.")
+    count = models.PositiveIntegerField(default=0)
+
+    class Meta:
+        constraints = [models.UniqueConstraint(fields=["name", "bucket"], name="one_count_per_window")]
+
+    def __str__(self) -> str:
+        return f"{self.name} @ {self.bucket}: {self.count}"

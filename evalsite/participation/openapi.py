@@ -86,6 +86,7 @@ def _errors(*statuses: int) -> dict:
         409: "conflict with the session's state",
         413: "body too large",
         415: "body not sent as application/json",
+        429: "too many session starts from this address or for this study (Retry-After)",
     }
     return {str(s): _json({"$ref": "#/components/schemas/Error"}, text[s]) for s in statuses}
 
@@ -137,7 +138,7 @@ def openapi_document() -> dict:
                             "session started (without consent: finished at once, with the no-consent code)",
                         ),
                         "200": {"description": "an unfinished session resumed (same body)"},
-                        **_errors(400, 404, 405, 409, 413, 415),
+                        **_errors(400, 404, 405, 409, 413, 415, 429),
                     },
                 }
             },

@@ -1,0 +1,77 @@
+"""Rate limits on session starts: per client address and per study, in fixed windows.
+
+Anyone can start sessions with made-up ids, and each start reserves items: fourteen starts in a
+second once made a study answer ``study_full`` to real participants for the whole reservation
+time-out. The counters are rows of the database (``StartWindow``), one atomic upsert per limit
+and start, so every worker and every process sees the same counts. Limits are
+``EVALSITE_STARTS_PER_ADDRESS`` and ``EVALSITE_STARTS_PER_STUDY`` (settings.py: each read from
+the environment as ``"N/SECONDS"``, ``"0"`` for none); docs/reliability.md gives the numbers a
+real study needs.
+"""
+
+from __future__ import annotations
+
+import datetime as dt
+import functools
+import hashlib
+import hmac
+
+from django.conf import settings
+from django.db import connection
+
+from evalsite.core.errors import ApiError
+from evalsite.participation.models import StartWindow
+
+
+class TooManyRequests(ApiError):
+    status = 429
+    code = "rate_limited"
+
+
+def client_address(request) -> str:
+    """The client's address: ``REMOTE_ADDR``, or behind a proxy the header the settings name
+    (its first entry: the address the proxy saw)."""
+    header = settings.EVALSITE_CLIENT_ADDRESS_HEADER
+    forwarded = request.META.get(header, "") if header else ""
+    return forwarded.split(",")[0].strip() or request.META.get("REMOTE_ADDR", "")
+
+
+def check_start(request, study_id: int, now: dt.datetime) -> None:
+    """Count this start against its address's and its study's limits; ``TooManyRequests`` (with
+    ``Retry-After``) once either is over. Addresses are kept only as a keyed hash."""
+    address = hmac.new(settings.SECRET_KEY.encode(), client_address(request).encode(), hashlib.sha256).hexdigest()
+    for key, limit in (
+        (f"address:{address[:32]}", settings.EVALSITE_STARTS_PER_ADDRESS),
+        (f"study:{study_id}", settings.EVALSITE_STARTS_PER_STUDY),
+    ):
+        if limit is None:
+            continue
+        allowed, seconds = limit
+        window = int(now.timestamp()) // seconds
+        if _count(key, window) > allowed:
+            wait = (window + 1) * seconds - int(now.timestamp())
+            what = "this address" if key.startswith("address") else "this study"
+            raise TooManyRequests(
+                f"too many session starts from {what}: at most {allowed} in {seconds} s; try again in {wait} s",
+                headers={"Retry-After": str(max(1, wait))},
+            )
+
+
+@functools.cache
+def _upsert() -> str:
+    table = connection.ops.quote_name(StartWindow._meta.db_table)
+    return (
+        f"INSERT INTO {table} (name, bucket, count) VALUES (%s, %s, 1) "
+        f"ON CONFLICT (name, bucket) DO UPDATE SET count = {table}.count + 1 RETURNING count"
+    )
+
+
+def _count(key: str, window: int) -> int:
+    """This window's count for ``key``, this start included (one atomic statement). The first
+    start of a window clears the key's older windows."""
+    with connection.cursor() as cursor:
+        cursor.execute(_upsert(), [key, window])
+        (count,) = cursor.fetchone()
+    if count == 1:
+        StartWindow.objects.filter(name=key, bucket__lt=window).delete()
+    return count
