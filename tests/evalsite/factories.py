@@ -211,3 +211,22 @@ def take_study(study, participant: str, seed: int, answers: int | None = None, *
         )  # fmt: skip
         given += 1
     return session
+
+
+def preference_study_with_checks(library, *, ratings_per_item: int):
+    """A preference study (two stimuli per item, swapped orders) with a practice item and a trap
+    card: the rows that loaders and exports must tell apart from rated ones."""
+    add_stimuli(library, systems=["base", "full"], sentences=["s1", "s2", "s3"], emotions=["happy", "sad"])
+    add_trap(library, system="cards", answer="angry")
+    return create_study(
+        kind="preference",
+        systems=["base", "full"],
+        sentences=["s1", "s2", "s3"],
+        emotions=["happy", "sad"],
+        ratings_per_item=ratings_per_item,
+        items_per_participant=4,
+        practice={"first": {"system": "base", "sentence": "s1", "emotion": "happy"},
+                  "second": {"system": "full", "sentence": "s1", "emotion": "happy"}},
+        traps=[{"first": {"system": "cards", "role": "trap"},
+                "second": {"system": "base", "sentence": "s2", "emotion": "sad"}}],
+    )  # fmt: skip

@@ -14,7 +14,7 @@ from evalsite.participation import rows, services
 from evalsite.participation.assignment import live_since
 from evalsite.participation.models import Assignment, Response, Session
 from evalsite.studies.models import Item, Study
-from tests.evalsite.factories import add_stimuli, add_trap, create_study
+from tests.evalsite.factories import create_study, preference_study_with_checks
 from tests.evalsite.helpers import second_connection
 
 pytestmark = pytest.mark.django_db
@@ -23,21 +23,7 @@ T0 = dt.datetime(2026, 12, 1, 9, 0, 0, 250_000, tzinfo=dt.UTC)
 
 @pytest.fixture
 def study(clip_library, media_root):
-    """A preference study (two stimuli per item, swapped orders) with practice and a trap card."""
-    add_stimuli(clip_library, systems=["base", "full"], sentences=["s1", "s2", "s3"], emotions=["happy", "sad"])
-    add_trap(clip_library, system="cards", answer="angry")
-    return create_study(
-        kind="preference",
-        systems=["base", "full"],
-        sentences=["s1", "s2", "s3"],
-        emotions=["happy", "sad"],
-        ratings_per_item=3,
-        items_per_participant=4,
-        practice={"first": {"system": "base", "sentence": "s1", "emotion": "happy"},
-                  "second": {"system": "full", "sentence": "s1", "emotion": "happy"}},
-        traps=[{"first": {"system": "cards", "role": "trap"},
-                "second": {"system": "base", "sentence": "s2", "emotion": "sad"}}],
-    )  # fmt: skip
+    return preference_study_with_checks(clip_library, ratings_per_item=3)
 
 
 def _fields(instance) -> dict:
