@@ -7,6 +7,7 @@ what is wrong and where, e.g. the stimulus a preference pair is missing.
 from __future__ import annotations
 
 import itertools
+import urllib.parse
 from dataclasses import dataclass, field
 
 from evalsite.studies.models import Item, Sentence, Stimulus, Study, System, stopping_problem
@@ -91,15 +92,51 @@ def _list_of_strings(spec: dict, name: str, problems: list[str], default=None) -
     if not isinstance(value, list) or not value or not all(isinstance(v, str) for v in value):
         problems.append(f"{name!r} must be a non-empty list of strings")
         return []
+    twice = sorted({v for v in value if value.count(v) > 1})
+    if twice:
+        problems.append(f"{name!r} lists {', '.join(map(repr, twice))} more than once")
     return value
 
 
-def _positive_int(spec: dict, name: str, default: int, problems: list[str]) -> int:
-    value = spec.get(name, default)
-    if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-        problems.append(f"{name!r} must be a positive integer, not {value!r}")
+# The largest value each count may take: beyond any real study, far below the database's limits
+# (10**20 ratings per item once reached the database and failed there).
+LIMITS = {
+    "ratings_per_item": 100_000,
+    "items_per_participant": 10_000,
+    "reservation_timeout": 7 * 24 * 3600,
+    "max_attention_failures": 1_000,
+}
+
+
+def _whole_number(spec: dict, name: str, default: int, problems: list[str], least: int = 1) -> int:
+    value, most = spec.get(name, default), LIMITS[name]
+    if isinstance(value, bool) or not isinstance(value, int) or not least <= value <= most:
+        problems.append(f"{name!r} must be a whole number from {least} to {most:,}, not {value!r}")
         return default
     return value
+
+
+def _completion_url_problem(url, platform: str) -> str | None:
+    if not isinstance(url, str):
+        return f"'completion_url' must be a string, not {url!r}"
+    if not url:
+        return None
+    parts = urllib.parse.urlsplit(url)
+    if parts.scheme not in ("http", "https") or not parts.netloc:
+        return f"'completion_url' must be an http or https address, not {url!r}"
+    if platform == Study.Platform.GENERIC and "{code}" not in url:
+        return "'completion_url' must contain {code} where the completion code goes"
+    return None
+
+
+def _length_problems(fields: dict) -> list[str]:
+    """Every value longer than its model field allows, named by the field."""
+    out = []
+    for name, value in fields.items():
+        limit = getattr(Study._meta.get_field(name), "max_length", None)
+        if limit and isinstance(value, str) and len(value) > limit:
+            out.append(f"{name!r} has {len(value)} characters; at most {limit}")
+    return out
 
 
 def plan_study(spec: dict) -> StudyPlan:
@@ -130,12 +167,10 @@ def plan_study(spec: dict) -> StudyPlan:
     problems += [
         f"unknown condition {c!r} (use av, video, audio)" for c in conditions if c not in Stimulus.Modality.values
     ]
-    ratings = _positive_int(spec, "ratings_per_item", 10, problems)
-    per_participant = _positive_int(spec, "items_per_participant", 20, problems)
-    timeout = _positive_int(spec, "reservation_timeout", 1800, problems)
-    max_failures = spec.get("max_attention_failures", 0)
-    if isinstance(max_failures, bool) or not isinstance(max_failures, int) or max_failures < 0:
-        problems.append(f"'max_attention_failures' must be a whole number >= 0, not {max_failures!r}")
+    ratings = _whole_number(spec, "ratings_per_item", 10, problems)
+    per_participant = _whole_number(spec, "items_per_participant", 20, problems)
+    timeout = _whole_number(spec, "reservation_timeout", 1800, problems)
+    max_failures = _whole_number(spec, "max_attention_failures", 0, problems, least=0)
     codes = spec.get("codes", {})
     if not isinstance(codes, dict) or not all(
         isinstance(codes.get(k), str) and codes.get(k) for k in ("completed", "failed_attention", "no_consent")
@@ -155,8 +190,12 @@ def plan_study(spec: dict) -> StudyPlan:
     if platform not in Study.Platform.values:
         problems.append(f"'platform' must be one of {', '.join(Study.Platform.values)}, not {platform!r}")
     completion_url = spec.get("completion_url", "")
-    if platform == Study.Platform.GENERIC and completion_url and "{code}" not in completion_url:
-        problems.append("'completion_url' must contain {code} where the completion code goes")
+    problem = _completion_url_problem(completion_url, platform)
+    if problem:
+        problems.append(problem)
+        completion_url = ""
+    if not isinstance(spec.get("title", ""), str):
+        problems.append(f"'title' must be a string, not {spec['title']!r}")
 
     stopping = spec.get("stopping", {})
     if not isinstance(stopping, dict) or set(stopping) - {"rule", "precision", "adaptive"}:
@@ -171,12 +210,25 @@ def plan_study(spec: dict) -> StudyPlan:
     catalogue = _Catalogue()
     kind = KINDS[kind_name]
     items: list[dict] = []
+    if "pairs" in spec and not kind.paired:
+        problems.append(f"'pairs' is for paired kinds; a {kind.name} study rates each system on its own")
     if kind.paired:  # one item per pair of systems
-        pairs = spec.get("pairs") or [list(p) for p in itertools.combinations(systems, 2)]
+        pairs = spec.get("pairs") or [list(p) for p in itertools.combinations(dict.fromkeys(systems), 2)]
+        if not isinstance(pairs, list):
+            problems.append("'pairs' must be a list of [system, system]")
+            pairs = []
+        seen: set[frozenset] = set()
         for pair in pairs:
             if not (isinstance(pair, list) and len(pair) == 2 and all(p in systems for p in pair)):
                 problems.append(f"pair {pair!r} must be two of the study's systems")
                 continue
+            if pair[0] == pair[1]:
+                problems.append(f"pair {pair!r} compares a system with itself")
+                continue
+            if frozenset(pair) in seen:
+                problems.append(f"pair {pair!r} is given twice (in either order)")
+                continue
+            seen.add(frozenset(pair))
             for sentence, emotion, condition in itertools.product(sentences, emotions, conditions):
                 where = f"pair {pair[0]}/{pair[1]}"
                 ref = {"sentence": sentence, "emotion": emotion, "modality": condition}
@@ -217,6 +269,9 @@ def plan_study(spec: dict) -> StudyPlan:
         "stopping_precision": stopping.get("precision"),
         "adaptive_assignment": bool(stopping.get("adaptive", False)),
     }
+    problems = _length_problems(study_fields)
+    if problems:
+        raise SpecError(problems)
     return StudyPlan(study_fields, items)
 
 

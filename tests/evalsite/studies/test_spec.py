@@ -72,7 +72,7 @@ def test_every_problem_is_reported_at_once(stimuli):
         "unknown key 'colour'",
         "unknown system 'nosuch'",
         "unknown emotion 'joyful'",
-        "'ratings_per_item' must be a positive integer",
+        "'ratings_per_item' must be a whole number from 1 to 100,000",
         "'codes' must give",
     ]:
         assert fragment in text

@@ -24,6 +24,8 @@ class Command(BaseCommand):
             raise CommandError(f"cannot read {spec}: {error.strerror}", returncode=2) from None
         except ValueError as error:
             raise CommandError(f"{spec} is not JSON: {error}", returncode=2) from None
+        except RecursionError:
+            raise CommandError(f"{spec} nests too deeply to be a study spec", returncode=2) from None
         try:
             plan = plan_study(data)
         except SpecError as error:
