@@ -18,6 +18,7 @@ import hmac
 
 from django.conf import settings
 from django.db import connection
+from django.utils import timezone
 
 from evalsite.core.errors import ApiError
 from evalsite.participation.models import StartWindow
@@ -68,10 +69,14 @@ def _upsert() -> str:
 
 def _count(key: str, window: int) -> int:
     """This window's count for ``key``, this start included (one atomic statement). The first
-    start of a window clears the key's older windows."""
+    start of a window clears the key's older windows, and the first of a study's window every
+    address's past windows too: an address that never comes back leaves no row for long."""
     with connection.cursor() as cursor:
         cursor.execute(_upsert(), [key, window])
         (count,) = cursor.fetchone()
     if count == 1:
         StartWindow.objects.filter(name=key, bucket__lt=window).delete()
+        if key.startswith("study:") and settings.EVALSITE_STARTS_PER_ADDRESS is not None:
+            current = int(timezone.now().timestamp()) // settings.EVALSITE_STARTS_PER_ADDRESS[1]
+            StartWindow.objects.filter(name__startswith="address:", bucket__lt=current).delete()
     return count

@@ -56,6 +56,17 @@ def test_a_new_window_starts_the_count_again_and_clears_the_old_one(client, stud
     assert StartWindow.objects.filter(name="address:old").exists()  # another key's windows stay
 
 
+def test_a_study_s_new_window_clears_the_past_windows_of_addresses_gone_away(client, study, settings):
+    settings.EVALSITE_STARTS_PER_ADDRESS = (30, 60)
+    settings.EVALSITE_STARTS_PER_STUDY = (600, 60)
+    now = int(timezone.now().timestamp()) // 60
+    StartWindow.objects.create(name="address:gone", bucket=now - 10, count=3)
+    StartWindow.objects.create(name="address:here", bucket=now + 1, count=3)  # current, even past a minute
+    assert _start(client, study, "p", address="192.0.2.50").status_code == 201
+    assert not StartWindow.objects.filter(name="address:gone").exists()
+    assert StartWindow.objects.filter(name="address:here").exists()
+
+
 def test_behind_a_proxy_the_named_header_gives_the_address(client, study, settings):
     settings.EVALSITE_STARTS_PER_ADDRESS = (1, 60)
     settings.EVALSITE_CLIENT_ADDRESS_HEADER = "HTTP_X_FORWARDED_FOR"
