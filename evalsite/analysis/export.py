@@ -9,15 +9,12 @@ are read: a download starts at once and the site holds one chunk at a time.
 from __future__ import annotations
 
 import csv
-import hashlib
-import hmac
 import io
 import json
 from collections.abc import Iterator
 
-from django.conf import settings
-
 from evalsite.analysis.table import Filters
+from evalsite.core.keyed import site_digest
 from evalsite.participation.models import Response, Session
 from evalsite.studies.models import Item, Study
 from evalsite.tasks import kind_of
@@ -33,8 +30,7 @@ _RESPONSE_COLUMNS = (
 
 def pseudonym(participant_id: str) -> str:
     """A stable pseudonym: the platform's ID never leaves the site in an export."""
-    digest = hmac.new(settings.SECRET_KEY.encode(), participant_id.encode(), hashlib.sha256).hexdigest()
-    return f"P-{digest[:12]}"
+    return f"P-{site_digest(participant_id).hex()[:12]}"
 
 
 def response_records(study: Study, filters: Filters, *, all_items: bool = True) -> Iterator[dict]:
@@ -74,10 +70,10 @@ def response_records(study: Study, filters: Filters, *, all_items: bool = True) 
 def _pages(query) -> Iterator[tuple]:
     """``query``'s rows of ``_RESPONSE_COLUMNS`` in id order, ``_CHUNK`` at a time: each page's ids
     from the study's analysis index (keyset paging: the ids after the last one seen), then the
-    rows of that range of the primary key. One query over all of them was planned as a hash join of every
-    assignment and a sort (4 s on PostgreSQL before the first row at a million), and a page in
-    one query as a walk of the primary key past other studies' rows. The sessions' statuses are
-    checked by the caller for the same reason."""
+    rows of that range of the primary key. One query over all of them was planned as a hash
+    join of every assignment and a sort (4 s on PostgreSQL before the first row at a million),
+    and a page in one query as a walk of the primary key past other studies' rows. The sessions'
+    statuses are checked by the caller for the same reason."""
     last = None
     while True:
         page = query if last is None else query.filter(id__gt=last)

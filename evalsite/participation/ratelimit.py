@@ -13,14 +13,12 @@ from __future__ import annotations
 
 import datetime as dt
 import functools
-import hashlib
-import hmac
 
 from django.conf import settings
 from django.db import connection
-from django.utils import timezone
 
 from evalsite.core.errors import ApiError
+from evalsite.core.keyed import site_digest
 from evalsite.participation.models import StartWindow
 
 
@@ -40,7 +38,7 @@ def client_address(request) -> str:
 def check_start(request, study_id: int, now: dt.datetime) -> None:
     """Count this start against its address's and its study's limits; ``TooManyRequests`` (with
     ``Retry-After``) once either is over. Addresses are kept only as a keyed hash."""
-    address = hmac.new(settings.SECRET_KEY.encode(), client_address(request).encode(), hashlib.sha256).hexdigest()
+    address = site_digest(client_address(request)).hex()
     for key, limit in (
         (f"address:{address[:32]}", settings.EVALSITE_STARTS_PER_ADDRESS),
         (f"study:{study_id}", settings.EVALSITE_STARTS_PER_STUDY),
@@ -48,8 +46,8 @@ def check_start(request, study_id: int, now: dt.datetime) -> None:
         if limit is None:
             continue
         allowed, seconds = limit
-        window = int(now.timestamp()) // seconds
-        if _count(key, window) > allowed:
+        window = _bucket(now, seconds)
+        if _count(key, window, now) > allowed:
             wait = (window + 1) * seconds - int(now.timestamp())
             what = "this address" if key.startswith("address") else "this study"
             raise TooManyRequests(
@@ -67,7 +65,12 @@ def _upsert() -> str:
     )
 
 
-def _count(key: str, window: int) -> int:
+def _bucket(now: dt.datetime, seconds: int) -> int:
+    """The fixed window of ``seconds`` that ``now`` falls in."""
+    return int(now.timestamp()) // seconds
+
+
+def _count(key: str, window: int, now: dt.datetime) -> int:
     """This window's count for ``key``, this start included (one atomic statement). The first
     start of a window clears the key's older windows, and the first of a study's window every
     address's past windows too: an address that never comes back leaves no row for long."""
@@ -77,6 +80,6 @@ def _count(key: str, window: int) -> int:
     if count == 1:
         StartWindow.objects.filter(name=key, bucket__lt=window).delete()
         if key.startswith("study:") and settings.EVALSITE_STARTS_PER_ADDRESS is not None:
-            current = int(timezone.now().timestamp()) // settings.EVALSITE_STARTS_PER_ADDRESS[1]
+            current = _bucket(now, settings.EVALSITE_STARTS_PER_ADDRESS[1])
             StartWindow.objects.filter(name__startswith="address:", bucket__lt=current).delete()
     return count

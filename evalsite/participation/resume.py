@@ -16,7 +16,7 @@ import base64
 import hashlib
 import hmac
 
-from django.conf import settings
+from evalsite.core.keyed import site_digest
 
 MAX_KEY = 200  # characters of a browser key (the page sends 43)
 _RESUME_CODE_CHARACTERS = 10  # base32: 50 bits
@@ -29,8 +29,7 @@ def key_hash(key: str) -> str:
 
 def resume_code(token: str) -> str:
     """``ABCDE-FGHIJ``: the resume code of the session with this token."""
-    digest = hmac.new(settings.SECRET_KEY.encode(), f"resume:{token}".encode(), hashlib.sha256).digest()
-    code = base64.b32encode(digest).decode()[:_RESUME_CODE_CHARACTERS]
+    code = base64.b32encode(site_digest(f"resume:{token}")).decode()[:_RESUME_CODE_CHARACTERS]
     return f"{code[:5]}-{code[5:]}"
 
 

@@ -450,10 +450,11 @@ def session_complete(*, session: Session, now: dt.datetime | None = None) -> Com
             rated = session.assignments.filter(rules.answered_q(), item__role=Item.Role.TEST).exists()
             if not rated:
                 session.status = Session.Status.EXPIRED
-            else:
-                session.status = Session.Status.FAILED_ATTENTION if failed else Session.Status.COMPLETED
-            if failed and rated:
+            elif failed:
+                session.status = Session.Status.FAILED_ATTENTION
                 _take_back_ratings(session)
+            else:
+                session.status = Session.Status.COMPLETED
             session.finished = now
             session.last_seen = now
             rows.save_fields(session, "status", "finished", "last_seen")
