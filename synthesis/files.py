@@ -25,6 +25,20 @@ def check_parent(path: Path) -> None:
         raise UsageError(f"{str(parent)!r} is not a directory: choose a path inside a directory")
 
 
+def check_output(path: Path, *, overwrite: bool = False, flag: str = "-o") -> None:
+    """Refuse an output file that exists (unless ``overwrite``) or whose directory is missing.
+
+    The file is only replaced at the end, by the atomic rename of a complete new one, so a run
+    that fails or is interrupted keeps the existing file even with ``overwrite``.
+    """
+    path = Path(path)
+    check_parent(path)
+    if path.is_dir():
+        raise UsageError(f"{flag} {str(path)!r} is a directory: give a file name")
+    if path.exists() and not overwrite:
+        raise UsageError(f"{flag} {str(path)!r} exists: choose another name, or add --overwrite to replace it")
+
+
 def check_new_directory(path: Path) -> None:
     """Refuse an output directory that exists and is not empty, or whose parent is missing."""
     path = Path(path)
@@ -57,6 +71,8 @@ def check_format(meta: dict, *, source: Path | str, expected: str, versions: set
     """
     from synthesis.errors import ModelFileError
 
+    if not isinstance(meta, dict):
+        raise ModelFileError(f"{source} is not {what}: it holds a JSON {type(meta).__name__}, not an object")
     if meta.get("format") != expected:
         raise ModelFileError(f"{source} is not {what} (format={meta.get('format')!r})")
     if meta.get("version") not in versions:

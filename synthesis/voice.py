@@ -95,8 +95,8 @@ def load_voice(directory: Path) -> Voice:
         raise UsageError(f"{str(directory)!r} is not a voice: it has no voice.json (train one with train)")
     try:
         meta = json.loads(meta_path.read_text())
-    except json.JSONDecodeError as error:
-        raise ModelFileError(f"{meta_path} is damaged ({error})") from error
+    except (json.JSONDecodeError, UnicodeDecodeError) as error:
+        raise ModelFileError(f"{meta_path} is damaged ({error}): retrain the voice") from error
     check_format(
         meta,
         source=meta_path,
@@ -105,8 +105,7 @@ def load_voice(directory: Path) -> Voice:
         what="a voice",
         remedy="retrain the voice",
     )
-    if meta.get("emotions") != list(EMOTIONS) or meta.get("model_rate") != MODEL_RATE:
-        raise ModelFileError(f"{meta_path} was trained for other emotions or another frame rate")
+    check_voice_meta(meta, meta_path)
     aam = load_model(directory / "aam.npz")
     try:
         with np.load(directory / "cat.npz", allow_pickle=False) as data:
@@ -121,7 +120,25 @@ def load_voice(directory: Path) -> Voice:
         raise ModelFileError(
             f"{directory}: the HMMs model {stream.means_[0][0].shape[1] // 2} parameters but the AAM has {aam.n_modes}"
         )
-    return Voice(aam, stream, duration, tuple(meta["inventory"]), float(meta["fps"]), meta.get("info", {}))
+    return Voice(aam, stream, duration, tuple(meta["inventory"]), float(meta["fps"]), meta.get("info") or {})
+
+
+def check_voice_meta(meta: dict, source: Path) -> None:
+    """Refuse a voice.json whose fields are missing or of the wrong type or range, naming the field."""
+    from synthesis.fields import FieldChecker
+
+    check = FieldChecker(source, "retrain the voice")
+    if check.strings(meta, "emotions") != list(EMOTIONS) or check.get(meta, "model_rate", (int, float)) != MODEL_RATE:
+        raise check.fail("emotions/model_rate", "are of a voice trained for other emotions or another frame rate")
+    if not check.strings(meta, "inventory"):
+        raise check.fail("inventory", "is empty")
+    check.number(meta, "fps", 1, 120)
+    for name in ("stream", "duration"):
+        stream = check.mapping(check.get(meta, name, dict), name)
+        check.number(stream, "n_states", 1, 20, f"{name}.", integer=True)
+        check.number(stream, "n_emotions", len(EMOTIONS), len(EMOTIONS), f"{name}.", integer=True)
+        check.get(stream, "log_likelihood", list, f"{name}.")  # per training round
+    check.get(meta, "info", dict, optional=True)
 
 
 @dataclass
@@ -178,12 +195,19 @@ class Synthesizer:
             Phone durations from espeak-ng's speech (lips and audio agree), or from the voice's
             duration model (for video without audio).
         """
-        from synthesis.actor.expression import emotion_vector, prosody_for
+        from synthesis.actor.expression import check_weight, emotion_vector, prosody_for
         from synthesis.frontend.analysis import analyse
         from synthesis.hmm.generation import expression_lambda, generate_trajectory, phone_frames_from_times
 
         try:
-            vector = emotion_vector(weights) if isinstance(weights, dict) else np.asarray(weights, float)
+            if isinstance(weights, dict):
+                vector = emotion_vector(weights)
+            else:
+                vector = np.asarray(weights, float)
+                if vector.shape != (len(EMOTIONS),):
+                    raise ValueError(f"weights of shape {vector.shape}: give one per emotion ({len(EMOTIONS)})")
+                for name, value in zip(EMOTIONS, vector, strict=True):
+                    check_weight(name, float(value))
         except ValueError as error:
             raise UsageError(str(error)) from error
         if durations not in ("audio", "model"):

@@ -62,6 +62,11 @@ class TrainingSet:
         if not speech:
             raise UsageError(f"{corpus.root} has no training speech clips")
         emotions = sorted({c["emotion"] for c in speech}, key=corpus.index["emotions"].index)
+        available = sum(c["frames"] for c in speech)
+        if n_frames > available:
+            # Farthest-point sampling of more frames than there are would only repeat them, at a
+            # cost that grows with the square of the request.
+            raise ArgumentError("n_frames", n_frames, f"exceeds the {available} frames of the training speech clips")
         shares = np.full(len(emotions), n_frames // len(emotions))
         shares[: n_frames % len(emotions)] += 1
         chosen: list[tuple[dict, int]] = []

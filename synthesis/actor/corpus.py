@@ -21,6 +21,10 @@ from synthesis.errors import ArgumentError
 from synthesis.files import check_new_directory, staged_directory
 from synthesis.media import VideoWriter, write_wav
 
+# Frame sides the actor renders: from 64 (room for the features) to 1024 (16 times the default's work
+# per frame, for detail the 256-pixel photograph does not have).
+MIN_SIZE, MAX_SIZE = 64, 1024
+
 FORMAT = "vtts-corpus"
 FORMAT_VERSION = 1
 HTK_UNITS = 10_000_000  # HTS label times are in 100 ns
@@ -38,7 +42,7 @@ class CorpusPlan:
         like with like); training sentences differ between emotions where the list allows."""
         if sentences_per_emotion < 1:
             raise ArgumentError("sentences_per_emotion", sentences_per_emotion, "must be >= 1")
-        if not 0 <= test_fraction < 1:
+        if not 0 <= test_fraction < 1:  # NaN fails this too
             raise ArgumentError("test_fraction", test_fraction, "must be in [0, 1)")
         n_test = int(round(sentences_per_emotion * test_fraction))
         if sentences_per_emotion >= 2 and test_fraction > 0:
@@ -160,8 +164,9 @@ def record_corpus(
         A directory that does not exist yet, or is empty.
     sentences_per_emotion : int
     seed : int
+        From 0 to 2**32 - 1.
         Everything random (head motion, blinks) comes from this seed: one seed, identical files.
-    size, fps : frame side in pixels (even, >= 64) and frame rate.
+    size, fps : frame side in pixels (even, 64-1024) and frame rate (1-120).
     test_fraction : float
         Share of each emotion's sentences held out (the same sentences in every emotion).
     progress : callable, optional
@@ -172,10 +177,12 @@ def record_corpus(
     dict
         The corpus.json content.
     """
-    if size < 64 or size % 2:
-        raise ArgumentError("size", size, "must be an even number >= 64")
-    if not 1 <= fps <= 120:
+    if not (MIN_SIZE <= size <= MAX_SIZE) or size % 2:
+        raise ArgumentError("size", size, f"must be an even number from {MIN_SIZE} to {MAX_SIZE}")
+    if not 1 <= fps <= 120:  # NaN fails this too
         raise ArgumentError("fps", fps, "must be between 1 and 120")
+    if not 0 <= seed < 2**32:
+        raise ArgumentError("seed", seed, "must be a whole number from 0 to 4294967295")
     out = Path(out)
     check_new_directory(out)
     plan = CorpusPlan.build(sentences_per_emotion, test_fraction, load_sentences())

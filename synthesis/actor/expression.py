@@ -123,16 +123,27 @@ PROSODY = {
 def emotion_vector(weights: dict[str, float]) -> np.ndarray:
     """Weights by name as an ndarray of shape (6,) in ``EMOTIONS`` order.
 
-    Raises ``ValueError`` naming an unknown emotion or a negative weight.
+    Raises ``ValueError`` naming an unknown emotion or a weight outside 0 to ``MAX_WEIGHT``.
     """
     vector = np.zeros(len(EMOTIONS))
     for name, value in weights.items():
         if name not in EMOTIONS:
             raise ValueError(f"unknown emotion {name!r}: choose from {', '.join(EMOTIONS)}")
-        if value < 0:
-            raise ValueError(f"weight {name}={value} must be >= 0")
+        check_weight(name, value)
         vector[EMOTIONS.index(name)] = value
     return vector
+
+
+# Weight 1 is the emotion as recorded; up to 2 extrapolates away from neutral by as much again.
+# Beyond that the face leaves everything the model was trained on (and infinity or NaN has no
+# face at all), so larger weights are refused rather than rendered.
+MAX_WEIGHT = 2.0
+
+
+def check_weight(name: str, value: float) -> None:
+    """Refuse an expression weight that is not a finite number within 0 to ``MAX_WEIGHT``."""
+    if not (isinstance(value, (int, float, np.floating, np.integer)) and 0 <= value <= MAX_WEIGHT):
+        raise ValueError(f"weight {name}={value!r} must be a number from 0 to {MAX_WEIGHT:g}")
 
 
 def mixed_actions(intensity: np.ndarray) -> np.ndarray:

@@ -7,6 +7,9 @@ from pathlib import Path
 
 from synthesis.aam.model import KINDS
 
+# More modes than any face needs (the paper uses 17) and than a PCA of a corpus's frames can give.
+MAX_MODES = 200
+
 # Library arguments whose flags are named otherwise (synthesis/cli.py).
 ARGUMENT_FLAGS = {"n_frames": "--train-frames"}
 
@@ -24,6 +27,7 @@ def add_parser(subparsers, name: str) -> None:
     parser.add_argument("corpus", type=Path, nargs="?", help="corpus directory (with corpus.json)")
     parser.add_argument("--images", type=Path, help="directory of labelled images (NAME.png + NAME.pts)")
     parser.add_argument("-o", "--output", type=Path, required=True, help="model file to write (.npz)")
+    parser.add_argument("--overwrite", action="store_true", help="replace OUTPUT if it exists (refused otherwise)")
     parser.add_argument("--kind", choices=KINDS, default="base")
     parser.add_argument("--modes", type=int, default=17, help="number of parameters (default 17)")
     parser.add_argument(
@@ -39,13 +43,13 @@ def run(args: argparse.Namespace) -> int:
     from synthesis.aam import AAM, TrainingSet, save_model
     from synthesis.corpus import Corpus
     from synthesis.errors import UsageError
-    from synthesis.files import check_parent
+    from synthesis.files import check_output
 
     if args.output.suffix != ".npz":
         raise UsageError(f"--output {str(args.output)!r} must end in .npz")
-    check_parent(args.output)
-    if args.modes < 1:
-        raise UsageError(f"--modes {args.modes} must be >= 1")
+    check_output(args.output, overwrite=args.overwrite)
+    if not 1 <= args.modes <= MAX_MODES:
+        raise UsageError(f"--modes {args.modes} must be from 1 to {MAX_MODES}")
     if (args.corpus is None) == (args.images is None):
         raise UsageError("give either a CORPUS directory or --images DIR, not both and not neither")
     if args.images is not None:

@@ -34,11 +34,17 @@ def add_parser(subparsers, name: str) -> None:
     parser.add_argument("--size", type=int, default=256, help="frame side in pixels (default 256)")
     parser.add_argument("--fps", type=float, default=25, help="frame rate (default 25)")
     parser.add_argument("-o", "--output", type=Path, required=True)
+    parser.add_argument("--overwrite", action="store_true", help="replace OUTPUT if it exists (refused otherwise)")
     parser.set_defaults(run=run)
 
 
 def parse_weights(items: list[str]) -> dict[str, float]:
+    """``NAME=WEIGHT`` flags as weights by emotion; each emotion at most once, each weight a finite
+    number from 0 to ``MAX_WEIGHT``, not all zero."""
+    import math
+
     from synthesis import EMOTIONS
+    from synthesis.actor.expression import MAX_WEIGHT
     from synthesis.errors import UsageError
 
     weights: dict[str, float] = {}
@@ -47,21 +53,27 @@ def parse_weights(items: list[str]) -> dict[str, float]:
         name = name.strip().lower()
         if name not in EMOTIONS:
             raise UsageError(f"--emotion {item!r}: unknown emotion {name!r}; choose from {', '.join(EMOTIONS)}")
+        if name in weights:
+            raise UsageError(f"--emotion {item!r}: {name} is given twice; give each emotion once")
         try:
             weight = float(value) if value else 1.0
         except ValueError:
             raise UsageError(f"--emotion {item!r}: {value!r} is not a number") from None
-        if weight < 0 or weight != weight:
-            raise UsageError(f"--emotion {item!r}: weights must be >= 0")
-        weights[name] = weights.get(name, 0.0) + weight
+        if not (math.isfinite(weight) and 0 <= weight <= MAX_WEIGHT):
+            raise UsageError(
+                f"--emotion {item!r}: weights are numbers from 0 to {MAX_WEIGHT:g} "
+                "(1 is the emotion as recorded, above 1 exaggerates it)"
+            )
+        weights[name] = weight
     if not any(weights.values()):
         raise UsageError("the --emotion weights are all zero: give at least one a positive weight")
     return weights
 
 
 def run(args: argparse.Namespace) -> int:
+    from synthesis.actor.corpus import MAX_SIZE, MIN_SIZE
     from synthesis.errors import UsageError
-    from synthesis.files import check_parent
+    from synthesis.files import check_output
     from synthesis.output import write_synthesis
 
     weights = parse_weights(args.emotion)
@@ -69,9 +81,11 @@ def run(args: argparse.Namespace) -> int:
     allowed = {"av": (".mp4",), "video": (".mp4",), "audio": (".wav", ".m4a")}[args.modality]
     if suffix not in allowed:
         raise UsageError(f"-o {str(args.output)!r}: --modality {args.modality} writes {' or '.join(allowed)}")
-    check_parent(args.output)
-    if args.size < 64 or args.size % 2:
-        raise UsageError(f"--size {args.size} must be an even number >= 64")
+    check_output(args.output, overwrite=args.overwrite)
+    if not args.text.strip():
+        raise UsageError("TEXT is empty: give the words to say")
+    if not (MIN_SIZE <= args.size <= MAX_SIZE) or args.size % 2:
+        raise UsageError(f"--size {args.size} must be an even number from {MIN_SIZE} to {MAX_SIZE}")
     if not 1 <= args.fps <= 120:
         raise UsageError(f"--fps {args.fps} must be between 1 and 120")
     from synthesis.voice import Synthesizer

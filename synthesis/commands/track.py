@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from synthesis.commands.build_aam import MAX_MODES
 from synthesis.commands.tracking_options import add_tracking_options, model_to_fit
 
 
@@ -20,6 +21,7 @@ def add_parser(subparsers, name: str) -> None:
     )
     parser.add_argument("video", type=Path, help="video file (anything ffmpeg reads)")
     parser.add_argument("-o", "--output", type=Path, required=True, help="track file to write (.npz)")
+    parser.add_argument("--overwrite", action="store_true", help="replace OUTPUT if it exists (refused otherwise)")
     parser.add_argument("--modes", type=int, default=17, help="modes of the model built from the labels")
     add_tracking_options(parser)
     parser.set_defaults(run=run)
@@ -30,18 +32,18 @@ def run(args: argparse.Namespace) -> int:
 
     from synthesis.commands.progress import CountBar
     from synthesis.errors import UsageError
-    from synthesis.files import check_parent
+    from synthesis.files import check_output
     from synthesis.fitting.recording import track_recording
     from synthesis.fitting.trackfile import save_track
     from synthesis.pointsets import read_labelled_frames
 
     if args.output.suffix != ".npz":
         raise UsageError(f"--output {str(args.output)!r} must end in .npz")
-    check_parent(args.output)
+    check_output(args.output, overwrite=args.overwrite)
     if not args.video.is_file():
         raise UsageError(f"video {str(args.video)!r} does not exist")
-    if args.modes < 1:
-        raise UsageError(f"--modes {args.modes} must be >= 1")
+    if not 1 <= args.modes <= MAX_MODES:
+        raise UsageError(f"--modes {args.modes} must be from 1 to {MAX_MODES}")
     model = model_to_fit(args)
     labels = read_labelled_frames(args.labels)
     with CountBar("tracking", "frame") as bar:

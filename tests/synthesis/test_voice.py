@@ -116,7 +116,7 @@ def test_say_writes_wav(small_voice, tmp_path):
     ("args", "fragment"),
     [
         (["--emotion", "joyful=1"], "unknown emotion 'joyful'"),
-        (["--emotion", "happy=-1"], ">= 0"),
+        (["--emotion", "happy=-1"], "from 0 to 2"),
         (["--emotion", "happy=0"], "all zero"),
         (["--emotion", "happy=lots"], "'lots' is not a number"),
         (["--modality", "audio"], "writes .wav or .m4a"),
