@@ -221,7 +221,10 @@ class Synthesizer:
             voice.stream, voice.duration, voice.inventory, utterance.contexts, frames, lam
         )
         fps = fps or voice.fps
-        seconds = sum(used) / MODEL_RATE
+        # With espeak's timings the clip covers the whole speech, in whole frames, as a recording of
+        # it does (record-corpus): rounding to model frames first could drop the last video frame,
+        # and a clip one frame shorter than the recording of its sentence told the systems apart.
+        seconds = utterance.duration if durations == "audio" else sum(used) / MODEL_RATE
         n_frames = max(int(np.ceil(seconds * fps - 1e-9)), 1)
         params = to_video_rate(static, fps, n_frames) * voice.aam.mode_sd_
         total = int(round(n_frames / fps * utterance.sample_rate))

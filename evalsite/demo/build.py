@@ -7,7 +7,6 @@ are left alone, so a second ``make demo`` starts in seconds.
 
 from __future__ import annotations
 
-import subprocess
 import tempfile
 from pathlib import Path
 
@@ -28,16 +27,6 @@ CODES = {
 }
 
 
-def _strip_audio(source: Path, target: Path) -> None:
-    import imageio_ffmpeg
-
-    ffmpeg = imageio_ffmpeg.get_ffmpeg_exe()
-    quiet = ["-nostdin", "-loglevel", "error", "-y"]
-    subprocess.run(
-        [ffmpeg, *quiet, "-i", str(source), "-an", "-c:v", "copy", "-movflags", "+faststart", str(target)], check=True
-    )
-
-
 def demo_stimuli(*, corpus_dir: Path, voices: dict[str, Path], size: int = 256, progress=None) -> dict:
     """Synthesize and import every stimulus the demo studies need; returns how many were made."""
     from synthesis.corpus import Corpus
@@ -56,15 +45,13 @@ def demo_stimuli(*, corpus_dir: Path, voices: dict[str, Path], size: int = 256, 
         scratch = Path(scratch)
         for clip in tests:
             sentence = sentences[clip["text"]]
+            # (stimulus_create re-encodes each: the silent video loses the clip's audio there.)
             video = corpus.root / clip["video"]
-            sources = {"av": video, "audio": corpus.root / clip["audio"]}
+            sources = {"av": video, "video": video, "audio": corpus.root / clip["audio"]}
             for modality in ("av", "video", "audio"):
                 if stimulus_exists(system=original, sentence=sentence, emotion=clip["emotion"], modality=modality):
                     continue
-                path = sources.get(modality)
-                if modality == "video":
-                    path = scratch / "silent.mp4"
-                    _strip_audio(video, path)
+                path = sources[modality]
                 stimulus_create(
                     path=path, system=original, sentence=sentence, emotion=clip["emotion"], modality=modality
                 )

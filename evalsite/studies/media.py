@@ -10,18 +10,21 @@ from __future__ import annotations
 
 import mimetypes
 import re
+from pathlib import Path
 
-from django.http import FileResponse, Http404, HttpResponse, StreamingHttpResponse
+from django.http import Http404, HttpResponse, StreamingHttpResponse
 from django.views.decorators.http import require_safe
 
 from evalsite.studies.models import Stimulus
 
+CONTENT_TYPES = {".mp4": "video/mp4", ".m4a": "audio/mp4"}
 RANGE = re.compile(r"^bytes=(\d*)-(\d*)$")
 CHUNK = 64 * 1024
 
 
 def _content_type(name: str) -> str:
-    return mimetypes.guess_type(name)[0] or "application/octet-stream"
+    # Fixed per suffix (not the platform's mimetypes tables, which differ between machines).
+    return CONTENT_TYPES.get(Path(name).suffix.lower()) or mimetypes.guess_type(name)[0] or "application/octet-stream"
 
 
 def _byte_range(header: str, size: int) -> tuple[int, int] | None:
@@ -69,7 +72,9 @@ def stimulus_media(request, public_id: str):
     content_type = _content_type(stimulus.file.name)
     header = request.META.get("HTTP_RANGE")
     if not header:
-        response = FileResponse(handle, content_type=content_type)
+        # Not FileResponse: it adds Content-Disposition with the file's name.
+        response = StreamingHttpResponse(_read(handle, 0, size), content_type=content_type)
+        response["Content-Length"] = str(size)
     else:
         span = _byte_range(header, size)
         if span is None:

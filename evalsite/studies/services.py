@@ -12,8 +12,8 @@ from django.conf import settings
 from django.db import transaction
 
 from evalsite.studies.models import Item, Sentence, Stimulus, Study, System
+from evalsite.studies.normalise import SUFFIX, normalise, read_normalised
 from evalsite.studies.spec import StudyPlan
-from synthesis.media import probe_media
 
 MEDIA_SUFFIXES = {".mp4", ".m4a", ".wav", ".webm", ".mp3", ".ogg"}
 
@@ -48,39 +48,40 @@ def stimulus_create(
     role: str = Stimulus.Role.TEST,
     trap_answer: str = "",
 ) -> Stimulus:
-    """Copy a media file into the media store under an opaque name and record it.
+    """Store a media file under an opaque name, re-encoded as its modality's one format, and record it.
 
-    The file is probed first (duration, size, streams) so that a file ffmpeg cannot read, or one
-    whose streams contradict ``modality``, is refused before anything is stored.
+    The file is normalised first (``normalise``: one container and codec per modality, metadata
+    stripped, size a function of duration), so a file ffmpeg cannot read, or one whose streams
+    contradict ``modality``, is refused before anything is stored. A file normalise wrote
+    already (the site's own syntheses, a re-import) is stored as it is.
     """
-    path = Path(path)
+    path = given = Path(path)
     suffix = path.suffix.lower()
     if suffix not in MEDIA_SUFFIXES:
         raise ValueError(
             f"{path}: {suffix or 'no suffix'} is not a media type the site serves ({', '.join(sorted(MEDIA_SUFFIXES))})"
         )
-    facts = probe_media(path)
-    if modality == Stimulus.Modality.AUDIO and facts["has_video"]:
-        raise ValueError(f"{path}: has a video stream but modality is 'audio'")
-    if modality != Stimulus.Modality.AUDIO and not facts["has_video"]:
-        raise ValueError(f"{path}: has no video stream but modality is {modality!r}")
-    if modality == Stimulus.Modality.AUDIOVISUAL and not facts["has_audio"]:
-        raise ValueError(f"{path}: has no audio stream but modality is 'av' (use 'video' for silent clips)")
-    stimulus = Stimulus(
-        system=system,
-        sentence=sentence,
-        emotion=emotion,
-        modality=modality,
-        role=role,
-        trap_answer=trap_answer,
-        duration=facts["duration"],
-        width=facts["size"][0] if facts["size"] else None,
-        height=facts["size"][1] if facts["size"] else None,
-        checksum=sha256_of(path),
-    )
-    name = f"stimuli/{stimulus.public_id}{suffix}"
-    target = Path(settings.MEDIA_ROOT) / name
-    _copy_whole(path, target)
+    with tempfile.TemporaryDirectory(prefix="vtts-stimulus-") as scratch:
+        facts = read_normalised(path)
+        if facts is None:
+            normalised = Path(scratch) / f"normalised{SUFFIX[modality]}"
+            facts = normalise(path, normalised, modality)
+            path = normalised
+        stimulus = Stimulus(
+            system=system,
+            sentence=sentence,
+            emotion=emotion,
+            modality=modality,
+            role=role,
+            trap_answer=trap_answer,
+            duration=facts.duration,
+            width=facts.size[0] if facts.size else None,
+            height=facts.size[1] if facts.size else None,
+            checksum=sha256_of(path),
+        )
+        name = f"stimuli/{stimulus.public_id}{SUFFIX[modality]}"
+        target = Path(settings.MEDIA_ROOT) / name
+        _copy_whole(path, target, given.name)
     stimulus.file.name = name
     try:
         stimulus.save()
@@ -90,10 +91,11 @@ def stimulus_create(
     return stimulus
 
 
-def _copy_whole(path: Path, target: Path) -> None:
+def _copy_whole(path: Path, target: Path, shown: str) -> None:
     """Copy ``path`` to ``target`` through a temporary name and a rename, so a full disk never
     leaves a truncated stimulus. Raises ``OSError`` naming the file and the directory (a full
-    disk, a read-only or missing media directory), having left nothing behind."""
+    disk, a read-only or missing media directory), having left nothing behind; ``shown`` is
+    the name the user knows the file by."""
     staged = None
     with open(path, "rb") as source:  # (a source that cannot be read is its own error)
         try:
@@ -106,7 +108,7 @@ def _copy_whole(path: Path, target: Path) -> None:
         except OSError as error:
             if staged is not None:
                 Path(staged.name).unlink(missing_ok=True)
-            raise OSError(error.errno, f"cannot store {path.name} in {target.parent}: {error.strerror}") from None
+            raise OSError(error.errno, f"cannot store {shown} in {target.parent}: {error.strerror}") from None
 
 
 @transaction.atomic

@@ -10,6 +10,7 @@ import numpy as np
 
 from evalsite.participation import services
 from evalsite.studies.models import Sentence, Stimulus, System
+from evalsite.studies.normalise import SUFFIX, normalise
 from evalsite.studies.services import stimulus_create, study_create
 from evalsite.studies.spec import plan_study
 from synthesis.media import VideoWriter, write_wav
@@ -52,8 +53,12 @@ class ClipLibrary:
         key = (modality, seconds)
         if key not in self._clips:
             suffix = ".wav" if modality == "audio" else ".mp4"
-            path = self.directory / f"{modality}-{seconds:g}{suffix}"
-            make_clip(path, seconds, video=modality != "audio", audio=modality != "video")
+            raw = self.directory / f"{modality}-{seconds:g}.raw{suffix}"
+            make_clip(raw, seconds, video=modality != "audio", audio=modality != "video")
+            # Normalised once here, so that each stimulus made from it is a copy (as the site's
+            # own syntheses are); the import tests normalise files of their own.
+            path = self.directory / f"{modality}-{seconds:g}{SUFFIX[modality]}"
+            normalise(raw, path, modality)
             self._clips[key] = path
         return self._clips[key]
 

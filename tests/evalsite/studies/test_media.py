@@ -24,6 +24,10 @@ def test_whole_file(client, stimulus):
     assert response["Content-Type"] == "video/mp4" and response["Accept-Ranges"] == "bytes"
     data = body(response)
     assert data == stimulus.file.open("rb").read() and data[4:8] == b"ftyp"
+    assert int(response["Content-Length"]) == len(data)
+    # No file name anywhere in the headers (Django's FileResponse would send one).
+    assert "Content-Disposition" not in response
+    assert not any(stimulus.public_id in v for k, v in response.headers.items())
 
 
 @pytest.mark.parametrize(
