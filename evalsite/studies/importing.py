@@ -13,6 +13,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from django.core.exceptions import ValidationError
 from django.db import transaction
 
 from evalsite.studies.models import Sentence, Stimulus, System
@@ -35,7 +36,13 @@ class ManifestRow:
 
 
 def read_manifest(path: Path) -> list[ManifestRow]:
-    """Every row checked before anything is imported; ``ValueError`` lists each bad row by line."""
+    """Every row checked before anything is imported; ``ValueError`` lists each bad row by line.
+
+    The checks: a file of a served media type exists; system and sentence are slugs within their
+    model fields (no markup, no slashes); emotion and modality are known; a new sentence has its
+    text on its first row (later rows may leave it out, and may not contradict it); and no
+    system/sentence/emotion/modality appears twice, in the manifest or among stored stimuli.
+    """
     path = Path(path)
     with open(path, newline="", encoding="utf-8-sig") as handle:
         reader = csv.DictReader(handle)
@@ -43,38 +50,76 @@ def read_manifest(path: Path) -> list[ManifestRow]:
         if missing := [c for c in REQUIRED if c not in header]:
             raise ValueError(f"{path}: the header lacks {', '.join(missing)} (columns: {', '.join(COLUMNS)})")
         rows, problems = [], []
+        texts = dict(Sentence.objects.values_list("key", "text"))
+        first_line: dict[tuple, int] = {}
         for line, record in enumerate(reader, start=2):
             clean = dict.fromkeys(COLUMNS, "") | {k: (v or "").strip() for k, v in record.items() if k}
-            file = path.parent / clean["file"]
-            if not clean["file"] or not file.is_file():
-                problems.append(f"line {line}: no file {clean['file']!r}")
-            elif file.suffix.lower() not in MEDIA_SUFFIXES:
-                problems.append(f"line {line}: {file.name} is not a media type the site serves")
-            if not clean["system"]:
-                problems.append(f"line {line}: no system")
-            if clean["emotion"] and clean["emotion"] not in EMOTIONS:
-                problems.append(f"line {line}: emotion {clean['emotion']!r} is not one of {', '.join(EMOTIONS)}")
-            if clean["modality"] not in Stimulus.Modality.values:
-                problems.append(f"line {line}: modality {clean['modality']!r} is not av, video or audio")
-            new_sentence = clean["sentence"] and not Sentence.objects.filter(key=clean["sentence"]).exists()
-            if new_sentence and not clean["text"]:
-                problems.append(f"line {line}: sentence {clean['sentence']!r} is new: give its text")
-            rows.append(
-                ManifestRow(
-                    line,
-                    file,
-                    clean["system"],
-                    clean["sentence"],
-                    clean["text"],
-                    clean["emotion"],
-                    clean["modality"],
-                )
-            )
+            row = ManifestRow(line, path.parent / clean["file"], *(clean[c] for c in COLUMNS[1:]))
+            problems += [f"line {line}: {problem}" for problem in _row_problems(row, clean["file"], texts)]
+            key = (row.system, row.sentence, row.emotion, row.modality)
+            if key in first_line:
+                earlier = first_line[key]
+                problems.append(f"line {line}: the same system, sentence, emotion and modality as line {earlier}")
+            first_line.setdefault(key, line)
+            rows.append(row)
+    problems += _stored_already(rows)
     if problems:
         raise ValueError("; ".join(problems))
     if not rows:
         raise ValueError(f"{path}: the manifest has no rows")
     return rows
+
+
+def _row_problems(row: ManifestRow, file: str, texts: dict[str, str]) -> list[str]:
+    """What is wrong with one row; ``texts`` (sentence key -> text) learns the new sentences."""
+    problems = []
+    if not file or not row.path.is_file():
+        problems.append(f"no file {file!r}")
+    elif row.path.suffix.lower() not in MEDIA_SUFFIXES:
+        problems.append(f"{row.path.name} is not a media type the site serves")
+    for name, value, field in (
+        ("system", row.system, System._meta.get_field("slug")),
+        ("sentence", row.sentence, Sentence._meta.get_field("key")),
+    ):
+        if not value:
+            if name == "system":
+                problems.append("no system")
+            continue
+        try:
+            field.clean(value, None)
+        except ValidationError:
+            problems.append(
+                f"{name} {value[:60]!r} must be at most {field.max_length} letters, digits, '-' and '_' "
+                "(no spaces, markup or slashes)"
+            )
+    if row.emotion and row.emotion not in EMOTIONS:
+        problems.append(f"emotion {row.emotion!r} is not one of {', '.join(EMOTIONS)}")
+    if row.modality not in Stimulus.Modality.values:
+        problems.append(f"modality {row.modality!r} is not av, video or audio")
+    if row.sentence:
+        known = texts.get(row.sentence)
+        if known is None and not row.text:
+            problems.append(f"sentence {row.sentence!r} is new: give its text (on its first row)")
+        elif known is not None and row.text and row.text != known:
+            problems.append(f"sentence {row.sentence!r} has the text {known!r} already, not {row.text!r}")
+        elif known is None:
+            texts[row.sentence] = row.text
+    return problems
+
+
+def _stored_already(rows: list[ManifestRow]) -> list[str]:
+    """Rows whose system/sentence/emotion/modality has a stored test stimulus already."""
+    systems = {row.system for row in rows}
+    stored = set(
+        Stimulus.objects.filter(system__slug__in=systems, role=Stimulus.Role.TEST).values_list(
+            "system__slug", "sentence__key", "emotion", "modality"
+        )
+    )
+    return [
+        f"line {row.line}: system {row.system!r} has a stimulus for this sentence, emotion and modality already"
+        for row in rows
+        if (row.system, row.sentence or None, row.emotion, row.modality) in stored
+    ]
 
 
 def face_height(path: Path, samples: int = 8) -> float | None:

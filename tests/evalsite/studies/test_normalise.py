@@ -105,6 +105,6 @@ def test_streams_the_modality_needs_are_required(clips, tmp_path):
     with pytest.raises(ValueError, match="has a video stream but modality is 'audio'"):
         normalise(source, tmp_path / "x.m4a", "audio")
     (root / "junk.mp4").write_bytes(b"not media")
-    with pytest.raises(ValueError, match="junk.mp4"):
+    with pytest.raises(ValueError, match=r"junk\.mp4"):
         normalise(root / "junk.mp4", tmp_path / "x.mp4", "video")
     assert not list(tmp_path.iterdir())  # nothing left behind
