@@ -28,7 +28,7 @@ def simulate_raters(study, behaviour: dict, n_raters: int, *, seed: int = 0) -> 
         now += dt.timedelta(minutes=1)
         try:
             session = services.session_start(
-                study=study, participant_id=f"dry-{r}", consent=True, now=now, seed=seed * 100_003 + r
+                study=study, participant_id=f"dry-{r}", consent=True, now=now, seed=seed * 100_003 + r, simulated=True
             )
         except Conflict:
             outcome["refused"] += 1
@@ -50,8 +50,51 @@ def simulate_raters(study, behaviour: dict, n_raters: int, *, seed: int = 0) -> 
     return outcome
 
 
+MAX_DRY_RUN_RATERS = 2000
+MAX_BEHAVIOUR_CHARS = 20_000
+
+
+def parse_dry_run(study, behaviour_text: str, raters_text: str) -> tuple[dict, int]:
+    """The design page's form as (behaviour, raters); ``ValueError`` says what is wrong.
+
+    The behaviour is read as strict JSON of bounded size and depth (a deeply nested one had
+    reached the simulation and failed there with a 500) and checked against the kind's declared
+    parameters.
+    """
+    from evalsite.core import jsonbody
+    from evalsite.core.errors import BadRequest
+
+    try:
+        raters = int(raters_text)
+    except (TypeError, ValueError):
+        raise ValueError(f"raters must be a whole number, not {raters_text!r}") from None
+    if not 1 <= raters <= MAX_DRY_RUN_RATERS:
+        raise ValueError(f"raters must be between 1 and {MAX_DRY_RUN_RATERS}, not {raters}")
+    if len(behaviour_text) > MAX_BEHAVIOUR_CHARS:
+        raise ValueError(f"the behaviour has {len(behaviour_text):,} characters; at most {MAX_BEHAVIOUR_CHARS:,}")
+    try:
+        behaviour = jsonbody.parse(behaviour_text.encode("utf-8", "surrogatepass"))
+    except BadRequest as error:
+        raise ValueError(str(error).replace("the body", "the behaviour")) from None
+    if problems := kind_of(study).behaviour_problems(behaviour):
+        raise ValueError("; ".join(problems))
+    return behaviour, raters
+
+
+def dry_run(study, behaviour: dict, raters: int):
+    """A copy of ``study`` filled with ``raters`` simulated raters of ``behaviour``; all or nothing:
+    a simulation that fails leaves no copy behind."""
+    from django.db import transaction
+
+    with transaction.atomic():
+        copy = study_copy_for_dry_run(study)
+        simulate_raters(copy, behaviour, raters)
+    return copy
+
+
 def study_copy_for_dry_run(study):
-    """A copy of ``study`` and its items under a new slug, for simulated raters only."""
+    """A copy of ``study`` and its items under a new slug, for simulated raters only (closed to
+    participants, and linked to ``study`` so that the admin lists it apart)."""
     from django.db import transaction
 
     from evalsite.studies.models import Item, Study
@@ -60,7 +103,8 @@ def study_copy_for_dry_run(study):
         n = Study.objects.filter(slug__startswith=f"{study.slug}-dry-run-").count() + 1
         copy = Study.objects.get(pk=study.pk)
         copy.pk = None
-        copy.slug, copy.title, copy.is_open = f"{study.slug}-dry-run-{n}", f"[dry run {n}] {study.title}", True
+        copy.slug, copy.title = f"{study.slug}-dry-run-{n}", f"[dry run {n}] {study.title}"
+        copy.is_open, copy.dry_run_of = False, study
         copy.save()
         items = list(Item.objects.filter(study=study))
         for item in items:

@@ -154,14 +154,12 @@ def design_page(request, slug: str):
     if request.method == "POST":
         behaviour, raters = request.POST.get("behaviour", ""), request.POST.get("raters", "")
         try:
-            spec, n = json.loads(behaviour), int(raters)
-            if not isinstance(spec, dict) or not 1 <= n <= 2000:
-                raise ValueError("behaviour must be a JSON object and raters between 1 and 2000")
-            copy = design.study_copy_for_dry_run(study)
-            design.simulate_raters(copy, spec, n)
-            return redirect(f"/studies/{copy.slug}/results/")
-        except (ValueError, TypeError) as error:
+            spec, n = design.parse_dry_run(study, behaviour, raters)
+        except ValueError as error:
             dry_run_error = f"Dry run not started: {error}"
+        else:
+            copy = design.dry_run(study, spec, n)
+            return redirect(f"/studies/{copy.slug}/results/")
     elif request.method != "GET":
         return HttpResponse(status=405)
     form = {field.name: request.GET.get(field.name, field.default) for field in kind.power_inputs}
@@ -190,4 +188,6 @@ def design_page(request, slug: str):
             "n_items": n_items,
             "participants_needed": -(-n_items * study.ratings_per_item // max(study.items_per_participant, 1)),
         },
+        # A refused value is the asker's to fix: the page again, with its message, as a 400.
+        status=400 if (power_error or dry_run_error) else 200,
     )

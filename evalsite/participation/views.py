@@ -34,5 +34,5 @@ def study_page(request, slug: str):
     return render(
         request,
         "participation/study.html",
-        {"study": study, "kind": kind, "config": config, "open": study.is_open},
+        {"study": study, "kind": kind, "config": config, "open": study.accepts_participants},
     )

@@ -122,15 +122,46 @@ class ItemInline(admin.TabularInline):
         return obj.complete_ratings if obj.pk else "-"
 
 
+class DryRunFilter(admin.SimpleListFilter):
+    """Studies by default; the design page's dry-run copies apart, on request."""
+
+    title = "studies or dry runs"
+    parameter_name = "dry_runs"
+
+    def lookups(self, request, model_admin):
+        return [("only", "dry runs"), ("all", "all")]
+
+    def choices(self, changelist):
+        # "studies" is the default (no parameter), as Django's "All" would otherwise be.
+        yield {
+            "selected": self.value() is None,
+            "query_string": changelist.get_query_string(remove=[self.parameter_name]),
+            "display": "studies",
+        }
+        for value, label in self.lookup_choices:
+            yield {
+                "selected": self.value() == value,
+                "query_string": changelist.get_query_string({self.parameter_name: value}),
+                "display": label,
+            }
+
+    def queryset(self, request, queryset):
+        if self.value() == "only":
+            return queryset.filter(dry_run_of__isnull=False)
+        if self.value() == "all":
+            return queryset
+        return queryset.filter(dry_run_of__isnull=True)
+
+
 @admin.register(Study)
 class StudyAdmin(admin.ModelAdmin):
     list_display = ["slug", "title", "kind", "is_open", "n_items", "ratings", "participants", "link"]
-    list_filter = ["kind", "is_open", "platform"]
+    list_filter = [DryRunFilter, "kind", "is_open", "platform"]
     search_fields = ["slug", "title"]
     inlines = [ItemInline]
-    readonly_fields = ["stopped_at", "stopped_reason"]
+    readonly_fields = ["stopped_at", "stopped_reason", "dry_run_of"]
     fieldsets = [
-        (None, {"fields": ["slug", "title", "kind", "is_open"]}),
+        (None, {"fields": ["slug", "title", "kind", "is_open", "dry_run_of"]}),
         (
             "Design",
             {"fields": ["ratings_per_item", "items_per_participant", "allow_replay", "reservation_timeout"]},

@@ -160,6 +160,11 @@ class Study(models.Model):
     stopped_at = models.DateTimeField(null=True, blank=True, editable=False)
     stopped_reason = models.TextField(blank=True, editable=False)
     settled_items = models.JSONField(default=list, blank=True, editable=False)
+    # A dry run's copy (the design page) holds simulated raters only: it never takes participants,
+    # whatever is_open says, and the admin lists it apart from real studies.
+    dry_run_of = models.ForeignKey(
+        "self", null=True, blank=True, editable=False, on_delete=models.CASCADE, related_name="dry_runs"
+    )
     created = models.DateTimeField(auto_now_add=True)
 
     class Meta:
@@ -177,6 +182,12 @@ class Study(models.Model):
         problem = stopping_problem(self.kind, self.stopping_rule, self.stopping_precision, KINDS)
         if problem:
             raise ValidationError({problem[0]: problem[1]})
+        if self.dry_run_of_id and self.is_open:
+            raise ValidationError({"is_open": "a dry run's copy holds simulated raters only and cannot be opened"})
+
+    @property
+    def accepts_participants(self) -> bool:
+        return self.is_open and self.dry_run_of_id is None
 
 
 def stopping_problem(kind: str, rule: str, precision, kinds) -> tuple[str, str] | None:

@@ -44,6 +44,41 @@ class PowerInput:
     default: str
 
 
+@dataclass(frozen=True)
+class BehaviourParameter:
+    """One parameter of the dry run's simulated raters: a number from ``low`` to ``high``, or with
+    ``keyed`` an object of such numbers by name (a system's strength, a condition's rate); with
+    ``keyed="either"``, one number or such an object."""
+
+    low: float
+    high: float
+    keyed: str = "no"  # "no", "yes" or "either"
+
+    def problem(self, name: str, value) -> str | None:
+        """Why ``value`` will not do for the parameter ``name``; None when it will."""
+        if isinstance(value, dict) and self.keyed in ("yes", "either"):
+            if len(value) > 200:
+                return f"{name!r} has {len(value)} entries; at most 200"
+            for key, number in value.items():
+                if not _in_range(number, self.low, self.high):
+                    return f"{name}[{key!r}] must be a number from {self.low:g} to {self.high:g}, not {number!r}"
+            return None
+        if self.keyed == "yes":
+            return f"{name!r} must be an object of numbers by name, not {value!r}"
+        if not _in_range(value, self.low, self.high):
+            return f"{name!r} must be a number from {self.low:g} to {self.high:g}, not {value!r}"
+        return None
+
+
+def _in_range(value, low: float, high: float) -> bool:
+    # bool is an int in Python; NaN fails every comparison.
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and low <= value <= high
+
+
+# Every kind's raters may answer at random, a share of them.
+CARELESS = BehaviourParameter(0, 1)
+
+
 # Every kind's power calculation takes these two after its own inputs.
 ALPHA = PowerInput("alpha", "alpha", "0.05")
 POWER = PowerInput("power", "power", "0.8")
@@ -72,8 +107,10 @@ class TaskKind:
     analysis_options: dict[str, tuple[str, ...]] = {}
     # The design page's inputs; ``power`` gets their values as floats.
     power_inputs: tuple[PowerInput, ...] = ()
-    # The dry run's starting behaviour (the design page shows it as JSON).
+    # The dry run's starting behaviour (the design page shows it as JSON), and the parameters it
+    # may set (``behaviour_problems`` checks a behaviour against them).
     default_behaviour: dict = {}
+    behaviour_parameters: dict[str, BehaviourParameter] = {}
     # The results page's section for this kind: a template's name, rendered with the page's context
     # (``result``, ``kind_result``, ``study``, ``kind`` and ``results_context``'s entries).
     results_template: str = ""
@@ -185,6 +222,19 @@ class TaskKind:
     def simulated_answer(self, behaviour: dict, item, *, swapped: bool, rng: np.random.Generator) -> str:
         """What an attentive simulated rater of ``behaviour`` answers on screen for a rated ``item``."""
         raise NotImplementedError
+
+    def behaviour_problems(self, behaviour) -> list[str]:
+        """What is wrong with a dry run's ``behaviour``: unknown parameters, values of the wrong
+        shape or out of range (each would otherwise fail inside the simulation)."""
+        if not isinstance(behaviour, dict):
+            return ["the behaviour must be a JSON object"]
+        parameters = {**self.behaviour_parameters, "careless": CARELESS}
+        known = ", ".join(parameters)
+        problems = [f"unknown parameter {name!r} (known: {known})" for name in behaviour if name not in parameters]
+        for name, value in behaviour.items():
+            if name in parameters and (problem := parameters[name].problem(name, value)):
+                problems.append(problem)
+        return problems
 
     # ---- power
 

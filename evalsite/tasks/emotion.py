@@ -12,7 +12,7 @@ import numpy as np
 from evalsite.stats import inference, sequential
 from evalsite.stats import power as sample_size
 from evalsite.tasks import plotting
-from evalsite.tasks.base import ALPHA, Choice, PowerInput, TaskKind, rounded
+from evalsite.tasks.base import ALPHA, BehaviourParameter, Choice, PowerInput, TaskKind, rounded
 from synthesis import EMOTIONS
 
 CONDITION_NAMES = {"av": "video + audio", "video": "video only", "audio": "audio only"}
@@ -31,6 +31,8 @@ class EmotionKind(TaskKind):
         ALPHA,
     )
     default_behaviour = {"recognition": 0.7, "careless": 0.05}
+    # One recognition rate, or one per condition.
+    behaviour_parameters = {"recognition": BehaviourParameter(0, 1, keyed="either")}
     results_template = "tasks/emotion-results.html"
 
     # ---- analysis

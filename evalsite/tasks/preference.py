@@ -13,7 +13,17 @@ from scipy.stats import norm
 from evalsite.stats import inference, ranking, sequential
 from evalsite.stats import power as sample_size
 from evalsite.tasks import plotting
-from evalsite.tasks.base import ALPHA, POWER, Choice, PowerInput, TaskKind, p_value, percent, rounded
+from evalsite.tasks.base import (
+    ALPHA,
+    POWER,
+    BehaviourParameter,
+    Choice,
+    PowerInput,
+    TaskKind,
+    p_value,
+    percent,
+    rounded,
+)
 from synthesis import EMOTIONS
 
 
@@ -40,6 +50,8 @@ class PreferenceKind(TaskKind):
         POWER,
     )
     default_behaviour = {"strengths": {}, "ties": 0.5, "careless": 0.05}
+    # Bradley-Terry log-strengths by system; Davidson's tie parameter.
+    behaviour_parameters = {"strengths": BehaviourParameter(-20, 20, keyed="yes"), "ties": BehaviourParameter(0, 100)}
     analysis_options = {"ties": ("omit", "split", "half")}
     results_template = "tasks/preference-results.html"
 

@@ -15,7 +15,7 @@ from evalsite.stats import inference, sequential
 from evalsite.stats import power as sample_size
 from evalsite.stats.mixed import fit_crossed
 from evalsite.tasks import plotting
-from evalsite.tasks.base import ALPHA, POWER, Choice, PowerInput, TaskKind, p_value, rounded
+from evalsite.tasks.base import ALPHA, POWER, BehaviourParameter, Choice, PowerInput, TaskKind, p_value, rounded
 
 
 class RealismKind(TaskKind):
@@ -40,6 +40,7 @@ class RealismKind(TaskKind):
         POWER,
     )
     default_behaviour = {"means": {}, "sd": 1.0, "careless": 0.05}
+    behaviour_parameters = {"means": BehaviourParameter(1, 5, keyed="yes"), "sd": BehaviourParameter(0, 10)}
     results_template = "tasks/realism-results.html"
 
     # ---- analysis

@@ -170,13 +170,13 @@ def test_design_page(client, django_user_model):
         ("rate=0.5&half_width=0.0001&alpha=0.05", "needs more than 100,000 ratings"),
     ]:
         answer = client.get(f"/studies/{study.slug}/design/?{query}")
-        assert answer.status_code == 200 and message in answer.content.decode(), query
+        assert answer.status_code == 400 and message in answer.content.decode(), query
     answer = client.post(f"/studies/{study.slug}/design/", {"raters": "5", "behaviour": '{"recognition": 1.0}'})
     assert answer.status_code == 302 and answer["Location"] == f"/studies/{study.slug}-dry-run-1/results/"
     copy = Study.objects.get(slug=f"{study.slug}-dry-run-1")
     assert results_build(copy)["emotion"]["conditions"]["av"]["recognition"]["rate"] == 1.0
     refused = client.post(f"/studies/{study.slug}/design/", {"raters": "5", "behaviour": "{oops"})
-    assert refused.status_code == 200 and "Dry run not started" in refused.content.decode()
+    assert refused.status_code == 400 and "Dry run not started" in refused.content.decode()
 
 
 def test_simulated_realism_answers_follow_the_stated_means():

@@ -9,7 +9,7 @@ from django.template import Template
 from evalsite.stats import inference
 from evalsite.stats import power as sample_size
 from evalsite.tasks import plotting
-from evalsite.tasks.base import ALPHA, Choice, PowerInput, TaskKind, rounded
+from evalsite.tasks.base import ALPHA, BehaviourParameter, Choice, PowerInput, TaskKind, rounded
 
 RESULTS = """<h2>Lip sync</h2>
 <table class="lipsync"><thead><tr><th>system</th><th>in sync</th><th>95% CI</th><th>n</th></tr></thead>
@@ -31,6 +31,7 @@ class LipSyncKind(TaskKind):
         ALPHA,
     )
     default_behaviour = {"in_sync": {}, "careless": 0.0}
+    behaviour_parameters = {"in_sync": BehaviourParameter(0, 1, keyed="yes")}  # P(in sync) by system
 
     @property
     def results_page_template(self):
