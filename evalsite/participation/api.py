@@ -13,8 +13,9 @@ from django.utils import timezone
 from django.views.decorators.cache import never_cache
 from django.views.decorators.csrf import csrf_exempt
 
-from evalsite.core import jsonbody
+from evalsite.core import jsonbody, schema
 from evalsite.core.errors import ApiError, NotFound, PayloadTooLarge, UnsupportedMediaType
+from evalsite.participation import openapi as openapi_doc
 from evalsite.participation import ratelimit, resume, selectors, services
 from evalsite.participation.openapi import openapi_document
 from evalsite.studies.models import Study
@@ -27,8 +28,9 @@ class MethodNotAllowed(ApiError):
     code = "method_not_allowed"
 
 
-def api_view(*methods: str):
-    """JSON in, JSON out; refuse other methods, oversize and malformed bodies with an ApiError."""
+def api_view(*methods: str, body_schema: dict | None = None):
+    """JSON in, JSON out; refuse other methods, oversize and malformed bodies, and bodies that
+    ``body_schema`` (the schema the OpenAPI document publishes) refuses, with an ApiError."""
 
     def decorate(view):
         @functools.wraps(view)
@@ -50,6 +52,8 @@ def api_view(*methods: str):
                 if len(raw) > MAX_BODY_BYTES:
                     raise PayloadTooLarge(f"the body is over the limit of {MAX_BODY_BYTES} bytes")
                 body = jsonbody.parse(raw)
+                if body_schema is not None:
+                    schema.validate_body(body, body_schema)
             return view(request, body, *args, **kwargs)
 
         return wrapper
@@ -82,7 +86,7 @@ def _study(slug: str) -> Study:
     return study
 
 
-@api_view("POST")
+@api_view("POST", body_schema=openapi_doc.START_BODY)
 def sessions_create(request, body, slug):
     study = _study(slug)
     ratelimit.check_start(request, study.pk, timezone.now())
@@ -112,7 +116,7 @@ def session_next(request, body, token):
     return JsonResponse(selectors.shown_payload(session, current, upcoming, selectors.progress(session)))
 
 
-@api_view("POST")
+@api_view("POST", body_schema=openapi_doc.RESPONSE_BODY)
 def session_responses(request, body, token):
     session = _session(token)
     recorded = services.response_record(
@@ -142,7 +146,7 @@ def session_complete(request, body, token):
     )
 
 
-@api_view("POST")
+@api_view("POST", body_schema=openapi_doc.EVENT_BODY)
 def session_events(request, body, token):
     services.playback_event_record(
         session=_session(token),

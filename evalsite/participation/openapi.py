@@ -73,6 +73,53 @@ def _shown() -> dict:
 
 TOKEN = {"name": "token", "in": "path", "required": True, "schema": {"type": "string"}}
 
+# The request bodies: published in the document and enforced by the API (evalsite/core/schema.py)
+# before a view runs. ``x-error`` is the error code of a field's refusal, the services' own.
+ITEM_ID = {"type": "integer", "minimum": 1, "maximum": 2**63 - 1, "x-error": "invalid_item"}
+SHORT_TEXT = 200
+
+START_BODY = {
+    "type": "object",
+    "required": ["participant_id", "consent"],
+    "properties": {
+        "participant_id": {"type": "string", "minLength": 1, "maxLength": SHORT_TEXT, "x-error": "invalid_participant"},
+        "platform": {
+            "type": "object",
+            "maxProperties": 20,
+            "additionalProperties": {"type": "string", "maxLength": 500},
+            "x-error": "invalid_platform",
+        },
+        "consent": {"type": "boolean", "x-error": "invalid_consent"},
+        "browser_key": {"type": "string", "minLength": 1, "maxLength": SHORT_TEXT, "x-error": "invalid_browser_key"},
+        "resume_code": {"type": "string", "minLength": 1, "maxLength": SHORT_TEXT, "x-error": "invalid_resume_code"},
+    },
+}
+RESPONSE_BODY = {
+    "type": "object",
+    "required": ["item", "answer", "response_ms"],
+    "properties": {
+        "item": ITEM_ID,
+        "answer": {"type": "string", "maxLength": 40, "x-error": "invalid_answer"},
+        "response_ms": {"type": "integer", "minimum": 0, "maximum": 86_400_000, "x-error": "invalid_response_ms"},
+        "played": {
+            "type": "object",
+            "maxProperties": 10,
+            "additionalProperties": {"type": "number", "minimum": 0, "maximum": 86_400},
+            "x-error": "invalid_played",
+        },
+    },
+}
+EVENT_BODY = {
+    "type": "object",
+    "required": ["event"],
+    "properties": {
+        "item": {**ITEM_ID, "type": ["integer", "null"]},
+        "slot": {"type": "string", "maxLength": 10, "x-error": "invalid_event"},
+        "event": {"enum": ["error", "stalled", "play", "ended"], "x-error": "invalid_event"},
+        "detail": {"type": "string", "maxLength": 2000, "x-error": "invalid_event"},
+    },
+}
+
 
 def _json(schema: dict, description: str) -> dict:
     return {"description": description, "content": {"application/json": {"schema": schema}}}
@@ -108,19 +155,7 @@ def openapi_document() -> dict:
                 "post": {
                     "summary": "Start (or resume) a participant's session",
                     "parameters": [{"name": "slug", "in": "path", "required": True, "schema": {"type": "string"}}],
-                    "requestBody": _body(
-                        {
-                            "type": "object",
-                            "required": ["participant_id", "consent"],
-                            "properties": {
-                                "participant_id": {"type": "string", "minLength": 1, "maxLength": 200},
-                                "platform": {"type": "object", "additionalProperties": {"type": "string"}},
-                                "consent": {"type": "boolean"},
-                                "browser_key": {"type": "string", "minLength": 1, "maxLength": 200},
-                                "resume_code": {"type": "string", "minLength": 1, "maxLength": 200},
-                            },
-                        }
-                    ),
+                    "requestBody": _body(START_BODY),
                     "responses": {
                         "201": _json(
                             {
@@ -156,18 +191,7 @@ def openapi_document() -> dict:
                 "post": {
                     "summary": "Answer the current item",
                     "parameters": [TOKEN],
-                    "requestBody": _body(
-                        {
-                            "type": "object",
-                            "required": ["item", "answer", "response_ms"],
-                            "properties": {
-                                "item": {"type": "integer"},
-                                "answer": {"type": "string"},
-                                "response_ms": {"type": "integer", "minimum": 0},
-                                "played": {"type": "object", "additionalProperties": {"type": "number", "minimum": 0}},
-                            },
-                        }
-                    ),
+                    "requestBody": _body(RESPONSE_BODY),
                     "responses": {
                         "201": _json(
                             {
@@ -211,18 +235,7 @@ def openapi_document() -> dict:
                 "post": {
                     "summary": "Log a playback event (failures with the browser's error)",
                     "parameters": [TOKEN],
-                    "requestBody": _body(
-                        {
-                            "type": "object",
-                            "required": ["event"],
-                            "properties": {
-                                "item": {"type": ["integer", "null"]},
-                                "slot": {"type": "string", "maxLength": 10},
-                                "event": {"enum": ["error", "stalled", "play", "ended"]},
-                                "detail": {"type": "string"},
-                            },
-                        }
-                    ),
+                    "requestBody": _body(EVENT_BODY),
                     "responses": {"201": _json({"type": "object"}, "logged"), **_errors(400, 404, 405, 413, 415)},
                 }
             },

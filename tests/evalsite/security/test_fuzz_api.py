@@ -3,15 +3,27 @@ refusal is a JSON error with a code and a message."""
 
 from __future__ import annotations
 
+import os
+
 import pytest
 import schemathesis
 from django.core.wsgi import get_wsgi_application
 from hypothesis import HealthCheck, settings
+from schemathesis import checks
+from schemathesis.config import SchemathesisConfig
 
 from evalsite.participation import services
 from tests.evalsite.factories import bare_stimuli, create_study
 
-schema = schemathesis.openapi.from_wsgi("/api/v1/openapi.json", get_wsgi_application())
+# A body too large to read is refused (413) before its schema is looked at, and one not sent as
+# JSON (415): both are rejections of schema-violating data, as 400 is.
+CONFIG = SchemathesisConfig.from_str(
+    """
+[checks.negative_data_rejection]
+expected-statuses = [400, 401, 403, 404, 406, 413, 415, 422]
+"""
+)
+schema = schemathesis.openapi.from_wsgi("/api/v1/openapi.json", get_wsgi_application(), config=CONFIG)
 
 
 @pytest.fixture(autouse=True)
@@ -54,3 +66,26 @@ def test_participant_api_never_fails_with_a_server_error(case, live_session):
     if 400 <= response.status_code < 500:
         body = response.json()
         assert set(body) == {"error", "message"} and body["error"] and body["message"]
+
+
+# Every schemathesis check (status codes and content types the document declares, response
+# bodies against their schemas, schema-invalid data refused, Allow headers, ...), on
+# VTTS_FUZZ_EXAMPLES cases per operation (default 100; docs/reliability.md records a run of 1,000
+# per operation, 5,000 cases over the five). One check is left out: positive_data_acceptance
+# expects every schema-valid body to be taken, but an answer is also refused (400) for rules of
+# the session's state that no schema can state (the item must be the one shown, its clip played
+# to the end). That the API's own validator accepts exactly what the schema allows is checked
+# against jsonschema-rs in test_request_schema.py instead.
+EXAMPLES = int(os.environ.get("VTTS_FUZZ_EXAMPLES", "100"))
+
+
+@pytest.mark.slow
+@schema.parametrize()
+@settings(max_examples=EXAMPLES, deadline=None, suppress_health_check=list(HealthCheck), derandomize=True)
+@pytest.mark.django_db
+def test_every_schemathesis_check_holds(case, live_session):
+    if "token" in (case.path_parameters or {}) and hash(str(case.body)) % 2 == 0:
+        case.path_parameters["token"] = live_session.token
+    if "slug" in (case.path_parameters or {}) and hash(str(case.body)) % 2 == 0:
+        case.path_parameters["slug"] = "fuzz"
+    case.call_and_validate(excluded_checks=[checks.positive_data_acceptance])
