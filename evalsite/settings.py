@@ -133,8 +133,20 @@ def _rate_limit(name: str, default: str) -> tuple[int, int] | None:
     return limit
 
 
+def _positive_whole(name: str, default: str) -> int:
+    text = os.environ.get(name, default).strip()
+    if not text.isdigit() or int(text) < 1:
+        raise ImproperlyConfigured(f"{name}={text!r}: give a whole number, at least 1")
+    return int(text)
+
+
 EVALSITE_STARTS_PER_ADDRESS = _rate_limit("EVALSITE_STARTS_PER_ADDRESS", "30/60")
 EVALSITE_STARTS_PER_STUDY = _rate_limit("EVALSITE_STARTS_PER_STUDY", "600/60")
+# A session's places are provisional until it loads its first item: they lapse after this many
+# seconds (the page loads it at once), and a study holds at most this many such sessions at a
+# time, so that a burst of scripted starts cannot take a study's places (429 beyond it).
+EVALSITE_PROVISIONAL_RESERVATION = _positive_whole("EVALSITE_PROVISIONAL_RESERVATION", "60")
+EVALSITE_PROVISIONAL_SESSIONS_PER_STUDY = _positive_whole("EVALSITE_PROVISIONAL_SESSIONS_PER_STUDY", "200")
 # Behind a reverse proxy, the header holding the client's address (e.g. HTTP_X_FORWARDED_FOR).
 EVALSITE_CLIENT_ADDRESS_HEADER = os.environ.get("EVALSITE_CLIENT_ADDRESS_HEADER", "")
 AXES_COOLOFF_TIME = 0.25  # hours

@@ -21,6 +21,9 @@ def _no_start_limits(settings):
     (tests/evalsite/security/test_rate_limits.py) set them again."""
     settings.EVALSITE_STARTS_PER_ADDRESS = None
     settings.EVALSITE_STARTS_PER_STUDY = None
+    # Many tests start sessions without loading an item; tests/evalsite/security/test_provisional.py
+    # sets the cap on such sessions again.
+    settings.EVALSITE_PROVISIONAL_SESSIONS_PER_STUDY = 10**9
 
 
 @pytest.fixture

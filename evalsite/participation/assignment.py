@@ -14,6 +14,7 @@ import datetime as dt
 from dataclasses import dataclass
 
 import numpy as np
+from django.conf import settings
 from django.db.models import Q
 
 from evalsite.participation import rows, rules
@@ -21,9 +22,32 @@ from evalsite.participation.models import Assignment, Session
 from evalsite.studies.models import Item, Study
 
 
-def live_since(study: Study, now: dt.datetime) -> dt.datetime:
-    """Sessions seen after this moment still hold their reservations."""
-    return now - dt.timedelta(seconds=study.reservation_timeout)
+@dataclass(frozen=True)
+class LiveWindow:
+    """Sessions seen after ``since`` still hold their reservations; those never shown an item
+    only if seen after ``provisional_since``."""
+
+    since: dt.datetime
+    provisional_since: dt.datetime
+
+
+def provisional_seconds(study: Study) -> int:
+    return min(settings.EVALSITE_PROVISIONAL_RESERVATION, study.reservation_timeout)
+
+
+def live_window(study: Study, now: dt.datetime) -> LiveWindow:
+    return LiveWindow(
+        now - dt.timedelta(seconds=study.reservation_timeout), now - dt.timedelta(seconds=provisional_seconds(study))
+    )
+
+
+def lapsed(session: Session, now: dt.datetime) -> bool:
+    """Whether ``session``'s reservations have lapsed (it was away too long, or it never loaded an
+    item within the provisional time)."""
+    window = live_window(session.study, now)
+    if session.last_seen <= window.since:
+        return True
+    return session.first_served is None and session.last_seen <= window.provisional_since
 
 
 def counted(prefix: str = "") -> Q:
@@ -34,7 +58,8 @@ def counted(prefix: str = "") -> Q:
 
 def reserving(study: Study, now: dt.datetime, prefix: str = "") -> Q:
     """Unanswered assignments whose session is active and was seen within the time-out."""
-    return rules.pending_q(prefix) & rules.live_session_q(live_since(study, now), f"{prefix}session__")
+    window = live_window(study, now)
+    return rules.pending_q(prefix) & rules.live_session_q(window.since, window.provisional_since, f"{prefix}session__")
 
 
 @dataclass(frozen=True)
@@ -85,7 +110,7 @@ def item_fills(study: Study, now: dt.datetime, *, exclude_session: Session | Non
     in between is then counted twice (reserved and complete), never missed, so the allocator can
     under-assign by one for a moment but never over-assign.
     """
-    live, items = rows.item_fill_rows(study, live_since(study, now), exclude_session)
+    live, items = rows.item_fill_rows(study, live_window(study, now), exclude_session)
     live = np.array(live, dtype=np.int64).reshape(-1, 3)
     item_id, target, complete, swapped = np.array(items, dtype=np.int64).reshape(-1, 4).T
     reserved, reserved_swapped = np.zeros(len(item_id), np.int64), np.zeros(len(item_id), np.int64)

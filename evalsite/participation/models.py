@@ -37,6 +37,10 @@ class Session(models.Model):
     )
     started = models.DateTimeField()
     last_seen = models.DateTimeField()
+    # When the session was first shown an item. Until then its reservations are provisional:
+    # they lapse after EVALSITE_PROVISIONAL_RESERVATION seconds, so that starts which never load
+    # an item (a script filling a study) hold places briefly, not for the whole time-out.
+    first_served = models.DateTimeField(null=True, blank=True)
     finished = models.DateTimeField(null=True, blank=True)
 
     class Meta:

@@ -83,3 +83,25 @@ def _count(key: str, window: int, now: dt.datetime) -> int:
             current = _bucket(now, settings.EVALSITE_STARTS_PER_ADDRESS[1])
             StartWindow.objects.filter(name__startswith="address:", bucket__lt=current).delete()
     return count
+
+
+def check_provisional(study, now: dt.datetime) -> None:
+    """Refuse a new session while the study already holds ``EVALSITE_PROVISIONAL_SESSIONS_PER_STUDY``
+    sessions that never loaded an item (their places provisional: Session.first_served): a burst
+    of scripted starts from many addresses then holds at most that many sessions' places, for
+    at most the provisional time. Real participants load their first item within a second of
+    starting, so they are rarely counted here."""
+    from evalsite.participation import assignment
+    from evalsite.participation.models import Session
+
+    cap = settings.EVALSITE_PROVISIONAL_SESSIONS_PER_STUDY
+    seconds = assignment.provisional_seconds(study)
+    since = now - dt.timedelta(seconds=seconds)
+    held = Session.objects.filter(
+        study=study, status=Session.Status.ACTIVE, first_served__isnull=True, last_seen__gt=since
+    )[:cap].count()
+    if held >= cap:
+        raise TooManyRequests(
+            f"{held} participants are starting this study right now; try again in a few seconds",
+            headers={"Retry-After": str(max(1, seconds // 4))},
+        )

@@ -373,11 +373,11 @@ def _fill_queries(vendor: str, excluding: bool) -> tuple[str, str]:
     return reserved, items
 
 
-def item_fill_rows(study: Study, live_since, exclude_session: Session | None = None) -> tuple[list, list]:
+def item_fill_rows(study: Study, window, exclude_session: Session | None = None) -> tuple[list, list]:
     """What :func:`evalsite.participation.assignment.item_fills` counts, as rows.
 
     Returns the live reservations per item, ``(item_id, reserved, reserved_swapped)`` for the
-    unanswered, not withdrawn assignments of active sessions seen after ``live_since``
+    unanswered, not withdrawn assignments of live sessions (``window``, an ``assignment.LiveWindow``)
     (``exclude_session``'s left out; the fixed items' are there too, for the caller to drop);
     then every test item as ``(id, target, complete, complete_swapped)`` in id order. Read in
     that order: see ``item_fills``.
@@ -385,9 +385,10 @@ def item_fill_rows(study: Study, live_since, exclude_session: Session | None = N
     db = _db()
     reserved_sql, items_sql = _fill_queries(db.vendor, exclude_session is not None)
     test = Item.Role.TEST.value
-    since = db.ops.adapt_datetimefield_value(live_since)
+    since = db.ops.adapt_datetimefield_value(window.since)
+    provisional_since = db.ops.adapt_datetimefield_value(window.provisional_since)
     excluded = [] if exclude_session is None else [exclude_session.pk]
-    reserved = _fetch(db, reserved_sql, [study.pk, since, *excluded])
+    reserved = _fetch(db, reserved_sql, [study.pk, since, provisional_since, *excluded])
     return reserved, _fetch(db, items_sql, [study.pk, test])
 
 

@@ -63,12 +63,17 @@ def answered_sql(alias: str | None = "a") -> str:
 # ---- live: an active session seen after ``since``, whose pending assignments hold their places
 
 
-def live_session_q(since: dt.datetime, prefix: str = "") -> Q:
-    return Q(**{f"{prefix}status": _active(), f"{prefix}last_seen__gt": since})
+def live_session_q(since: dt.datetime, provisional_since: dt.datetime, prefix: str = "") -> Q:
+    """Active sessions seen after ``since``; those never shown an item, seen after
+    ``provisional_since`` (later than ``since``)."""
+    seen = Q(**{f"{prefix}status": _active(), f"{prefix}last_seen__gt": since})
+    return seen & (Q(**{f"{prefix}first_served__isnull": False}) | Q(**{f"{prefix}last_seen__gt": provisional_since}))
 
 
 def live_session_sql(alias: str | None = "s") -> str:
-    """SQL with one parameter, ``since``. The status is a literal: a prepared statement's generic
-    plan could not otherwise use the partial index of live sessions, whose condition it is."""
+    """SQL with two parameters, ``since`` and ``provisional_since`` (as ``live_session_q``). The
+    status is a literal: a prepared statement's generic plan could not otherwise use the partial
+    index of live sessions, whose condition it is."""
     status, last_seen = _column("Session", "status", alias), _column("Session", "last_seen", alias)
-    return f"{status} = '{_active()}' AND {last_seen} > %s"
+    first_served = _column("Session", "first_served", alias)
+    return f"{status} = '{_active()}' AND {last_seen} > %s AND ({first_served} IS NOT NULL OR {last_seen} > %s)"

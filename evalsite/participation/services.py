@@ -19,7 +19,7 @@ from django.utils import timezone
 
 from evalsite.core.errors import BadRequest, Conflict, NotFound
 from evalsite.participation import assignment as alloc
-from evalsite.participation import resume, rows, rules
+from evalsite.participation import ratelimit, resume, rows, rules
 from evalsite.participation.models import Assignment, PlaybackEvent, Response, Session
 from evalsite.participation.signals import session_finished
 from evalsite.studies.models import Item, Study
@@ -131,6 +131,8 @@ def session_start(
             session.finished = now
             session.save()
             return SessionStart(session, resumed=False)
+        if not simulated:
+            ratelimit.check_provisional(study, now)
         rng = np.random.default_rng(seed)
         # Adaptive assignment: items whose question is settled (analysis/stopping.py) get no one new.
         settled = set(study.settled_items) if study.adaptive_assignment else frozenset()
@@ -176,15 +178,11 @@ def _require_active(session: Session) -> None:
         raise Conflict(f"this session is {session.get_status_display()}", code="session_finished")
 
 
-def _lapsed(session: Session, now: dt.datetime) -> bool:
-    return session.last_seen <= alloc.live_since(session.study, now)
-
-
 def _reclaim(session: Session, study: Study, now: dt.datetime) -> None:
     """A session back after its reservations lapsed: keep each unanswered item only if it still
     has room with the others' ratings and live reservations counted; withdraw (and where
     possible replace) the rest. Must run before the session's ``last_seen`` is renewed."""
-    if not _lapsed(session, now):
+    if not alloc.lapsed(session, now):
         return
     pending = session.assignments.select_related("item", "session__study").filter(
         rules.pending_q(), item__role=Item.Role.TEST
@@ -229,7 +227,7 @@ def current_and_upcoming(
     """
     now = _now(now)
     _require_active(session)
-    if _lapsed(session, now):
+    if alloc.lapsed(session, now):
         # Only a session back after its time-out competes with the allocator for places.
         with transaction.atomic():
             _reclaim(session, _lock_study(session.study), now)
@@ -250,6 +248,10 @@ def _show(session: Session, pending: list[Assignment], now: dt.datetime) -> tupl
     if current is not None and current.served is None:
         current.served = now
         rows.save_fields(current, "served")
+    if current is not None and session.first_served is None:
+        # Its reservations stop being provisional (see Session.first_served); last_seen with it.
+        session.first_served = session.last_seen = now
+        rows.save_fields(session, "first_served", "last_seen")
     _touch(session, now)
     return current, pending[1:]
 
@@ -306,7 +308,7 @@ def response_record(
     now = _now(now)
     item_id, answer, response_ms, played = _validated_body(item, answer, response_ms, played)
     _require_active(session)
-    if _lapsed(session, now):
+    if alloc.lapsed(session, now):
         return _record_after_lapse(session, item_id, answer, response_ms, played, now)
     # No lock: the write stores nothing unless the assignment is still unanswered, so of two
     # copies of one request only the first is stored, and the second is told so.

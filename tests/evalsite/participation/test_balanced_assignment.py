@@ -241,6 +241,8 @@ def test_last_seen_lags_by_at_most_the_touch_lag(clip_library, media_root):
     session = services.session_start(study=study, participant_id="p", consent=True, now=T0, seed=1).session
     lag = min(services.MAX_TOUCH_LAG, dt.timedelta(seconds=services.TOUCH_LAG * 600))
     assert lag == dt.timedelta(seconds=10)
+    services.current_assignment(session, now=T0)  # the first showing is written (Session.first_served)
+    assert Session.objects.get(pk=session.pk).first_served == T0
     services.current_assignment(session, now=T0 + lag / 2)
     assert Session.objects.get(pk=session.pk).last_seen == T0  # recent enough: not rewritten
     services.current_assignment(session, now=T0 + lag)

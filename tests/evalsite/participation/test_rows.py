@@ -11,7 +11,7 @@ from django.db import DatabaseError, IntegrityError, connection, transaction
 from django.db.models import Count, Q
 
 from evalsite.participation import rows, services
-from evalsite.participation.assignment import live_since
+from evalsite.participation.assignment import live_window
 from evalsite.participation.models import Assignment, Response, Session
 from evalsite.studies.models import Item, Study
 from tests.evalsite.factories import create_study, preference_study_with_checks
@@ -115,8 +115,9 @@ def test_item_fill_rows_count_what_the_orm_counts(study):
     Session.objects.filter(pk=sessions[2].pk).update(last_seen=T0 - dt.timedelta(hours=2))  # lapsed
     answered = rows.assignments(sessions[0])[1]
     Assignment.objects.filter(pk=answered.pk).update(answered=T0)
-    since = live_since(study, T0)
-    live, items = rows.item_fill_rows(study, since)
+    window = live_window(study, T0)
+    since = window.since
+    live, items = rows.item_fill_rows(study, window)
     reference = Counter()
     swapped = Counter()
     for a in Assignment.objects.filter(
@@ -133,7 +134,7 @@ def test_item_fill_rows_count_what_the_orm_counts(study):
     assert [tuple(row) for row in items] == list(
         test_items.values_list("id", "target_ratings", "complete_ratings", "complete_swapped")
     )
-    live_without, _ = rows.item_fill_rows(study, since, exclude_session=sessions[1])
+    live_without, _ = rows.item_fill_rows(study, window, exclude_session=sessions[1])
     assert sum(n for item, n, _ in live_without if item in test) == 3
 
 

@@ -17,20 +17,24 @@ pytestmark = pytest.mark.django_db
 
 NOW = dt.datetime(2026, 12, 1, 12, tzinfo=dt.UTC)
 SINCE = NOW - dt.timedelta(minutes=30)
+PROVISIONAL_SINCE = NOW - dt.timedelta(minutes=1)
 
 
 @pytest.fixture
 def assignments():
-    """Sessions of every status, seen before and after SINCE, each with assignments of every
-    answered/withdrawn combination."""
+    """Sessions of every status, seen before and after SINCE and PROVISIONAL_SINCE, shown an item
+    or not, each with assignments of every answered/withdrawn combination."""
     bare_stimuli(systems=["full"], sentences=["s1", "s2", "s3", "s4"], emotions=["happy"])
     study = create_study(kind="realism", systems=["full"], sentences=["s1", "s2", "s3", "s4"], emotions=["happy"])
     items = list(study.items.order_by("id"))
-    seen = [SINCE - dt.timedelta(seconds=1), SINCE, SINCE + dt.timedelta(seconds=1)]
-    for n, (status, last_seen) in enumerate(itertools.product(Session.Status.values, seen)):
+    second = dt.timedelta(seconds=1)
+    seen = [SINCE - second, SINCE, SINCE + second, PROVISIONAL_SINCE, PROVISIONAL_SINCE + second]
+    shown = [None, SINCE]
+    for n, (status, last_seen, first_served) in enumerate(itertools.product(Session.Status.values, seen, shown)):
         session = Session.objects.create(
-            study=study, participant_id=f"p{n}", seed=n, status=status, started=NOW, last_seen=last_seen
-        )
+            study=study, participant_id=f"p{n}", seed=n, status=status, started=NOW, last_seen=last_seen,
+            first_served=first_served,
+        )  # fmt: skip
         for position, (item, (answered, withdrawn)) in enumerate(
             zip(items, itertools.product([None, NOW], [False, True]), strict=True)
         ):
@@ -65,14 +69,20 @@ def test_answered_is_answered_and_kept(assignments):
 
 
 def test_live_sessions_are_active_and_seen_after_the_moment(assignments):
-    q_ids = _q_ids(rules.live_session_q(SINCE, "session__"))
-    sql_ids = _sql_ids(rules.live_session_sql("s"), [connection.ops.adapt_datetimefield_value(SINCE)])
+    q_ids = _q_ids(rules.live_session_q(SINCE, PROVISIONAL_SINCE, "session__"))
+    adapt = connection.ops.adapt_datetimefield_value
+    sql_ids = _sql_ids(rules.live_session_sql("s"), [adapt(SINCE), adapt(PROVISIONAL_SINCE)])
     expected = {
         a.id
         for a in assignments.select_related("session")
-        if a.session.status == "active" and a.session.last_seen > SINCE
+        if a.session.status == "active"
+        and a.session.last_seen > SINCE
+        # A session never shown an item holds its places only for the provisional time.
+        and (a.session.first_served is not None or a.session.last_seen > PROVISIONAL_SINCE)
     }
     assert expected and q_ids == expected == sql_ids
+    provisional = {a.id for a in assignments.filter(session__first_served__isnull=True)}
+    assert provisional & expected and provisional - expected  # both kinds are in the fixture
 
 
 def test_unqualified_sql_names_the_columns_alone():
