@@ -92,6 +92,48 @@ class SynthesisJobAdmin(admin.ModelAdmin):
         transaction.on_commit(lambda: run_synthesis_job.enqueue(job.pk))
 
 
+class StimulusUploadForm(forms.ModelForm):
+    """Adding a stimulus: the uploaded file is re-encoded as every stimulus is (normalise.py) and
+    stored under an opaque name, or refused with ffmpeg's reason; nothing is left behind."""
+
+    upload = forms.FileField(help_text="Any video or audio file ffmpeg reads; it is re-encoded on the way in.")
+
+    class Meta:
+        model = Stimulus
+        fields = ["system", "sentence", "emotion", "modality", "role", "trap_answer"]
+
+    def clean(self):
+        import tempfile
+        from pathlib import Path
+
+        from evalsite.studies.normalise import SUFFIX, normalise
+        from evalsite.studies.services import MEDIA_SUFFIXES
+
+        data = super().clean()
+        upload, modality = data.get("upload"), data.get("modality")
+        if upload is None or not modality:
+            return data
+        suffix = Path(upload.name).suffix.lower()
+        if suffix not in MEDIA_SUFFIXES:
+            raise forms.ValidationError(
+                {"upload": f"{suffix or 'no suffix'}: give one of {', '.join(sorted(MEDIA_SUFFIXES))}"}
+            )
+        self.scratch = tempfile.TemporaryDirectory(prefix="vtts-upload-")
+        source = Path(self.scratch.name) / f"upload{suffix}"
+        with open(source, "wb") as handle:
+            for chunk in upload.chunks():
+                handle.write(chunk)
+        self.normalised = Path(self.scratch.name) / f"normalised{SUFFIX[modality]}"
+        try:
+            normalise(source, self.normalised, modality)
+        except ValueError as error:
+            self.scratch.cleanup()
+            raise forms.ValidationError({"upload": str(error).replace("upload" + suffix, upload.name)}) from None
+        finally:
+            source.unlink(missing_ok=True)
+        return data
+
+
 @admin.register(Stimulus)
 class StimulusAdmin(admin.ModelAdmin):
     list_display = ["__str__", "system", "sentence", "emotion", "modality", "role", "duration", "preview"]
@@ -99,6 +141,39 @@ class StimulusAdmin(admin.ModelAdmin):
     search_fields = ["public_id", "sentence__key", "sentence__text"]
     readonly_fields = ["public_id", "checksum", "duration", "width", "height", "created", "preview"]
     raw_id_fields = ["sentence"]
+
+    def get_form(self, request, obj=None, **kwargs):
+        if obj is None:
+            kwargs["form"] = StimulusUploadForm
+        return super().get_form(request, obj, **kwargs)
+
+    def get_fields(self, request, obj=None):
+        if obj is None:
+            return ["upload", "system", "sentence", "emotion", "modality", "role", "trap_answer"]
+        return super().get_fields(request, obj)
+
+    def get_readonly_fields(self, request, obj=None):
+        # A stored file is never replaced here: add a new stimulus instead.
+        return self.readonly_fields if obj is None else [*self.readonly_fields, "file"]
+
+    def save_model(self, request, obj, form, change):
+        if change:
+            return super().save_model(request, obj, form, change)
+        from evalsite.studies.services import stimulus_create
+
+        try:
+            created = stimulus_create(
+                path=form.normalised,
+                system=obj.system,
+                sentence=obj.sentence,
+                emotion=obj.emotion,
+                modality=obj.modality,
+                role=obj.role,
+                trap_answer=obj.trap_answer,
+            )
+        finally:
+            form.scratch.cleanup()
+        obj.__dict__.update(created.__dict__)  # the admin goes on with the stored row
 
     @admin.display(description="file")
     def preview(self, obj):

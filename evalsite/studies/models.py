@@ -246,6 +246,28 @@ class Item(models.Model):
         label = str(self.first) if self.second is None else f"{self.first} vs {self.second}"
         return f"{self.study.slug}#{self.pk} {label}"
 
+    def clean(self):
+        """The kind's item rules (``TaskKind.item_problems``), as a spec's items are checked."""
+        from django.core.exceptions import ObjectDoesNotExist, ValidationError
+
+        from evalsite.tasks import KINDS
+
+        try:
+            kind = KINDS.get(self.study.kind)  # (an inline's item has its unsaved study)
+        except ObjectDoesNotExist:
+            return
+        if kind is None:
+            return
+        problems = kind.item_problems(
+            role=self.role,
+            first=self.first if self.first_id else None,
+            second=self.second if self.second_id else None,
+            emotion=self.emotion,
+            expected=self.expected,
+        )
+        if problems:
+            raise ValidationError(problems)
+
     @property
     def is_attention_check(self) -> bool:
         return self.role in (self.Role.GOLD, self.Role.TRAP)

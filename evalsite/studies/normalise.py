@@ -89,7 +89,10 @@ def normalise(source: Path, target: Path, modality: str) -> Normalised:
     from synthesis.media import probe_media
 
     source, target = Path(source), Path(target)
-    facts = probe_media(source)
+    try:
+        facts = probe_media(source)
+    except ValueError:
+        raise ValueError(f"{source.name}: not a media file ffmpeg can read") from None
     if modality != "audio" and not facts["has_video"]:
         raise ValueError(f"{source.name}: has no video stream but modality is {modality!r}")
     if modality == "av" and not facts["has_audio"]:

@@ -242,6 +242,11 @@ def plan_study(spec: dict) -> StudyPlan:
                 _item(catalogue.find(problems, f"item {system}", ref), None, sentence, emotion, condition, ratings)
             )
     items += _attention_items(spec, kind, catalogue, problems)
+    if not problems:  # (a stimulus not found is named already)
+        for n, item in enumerate(items):
+            fields = {k: item[k] for k in ("role", "first", "second", "emotion", "expected")}
+            for name, problem in kind.item_problems(**fields).items():
+                problems.append(f"item {n + 1} ({item['role']}) {name}: {problem}")
     if problems:
         raise SpecError(problems)
     sentence_ids = dict(Sentence.objects.values_list("key", "id"))

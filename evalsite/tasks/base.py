@@ -150,6 +150,31 @@ class TaskKind:
 
     # ---- study side
 
+    def item_problems(self, *, role: str, first, second, emotion: str, expected) -> dict[str, str]:
+        """What would make an item of this kind unservable or its check unpassable, by field.
+
+        The one set of item rules: a spec's items (spec.py) and the admin's (``Item.clean``) are
+        both checked here. ``first`` and ``second`` are Stimulus rows or None.
+        """
+        out: dict[str, str] = {}
+        if first is None:
+            out["first"] = "choose the stimulus to show"
+        if self.paired and second is None:
+            out["second"] = f"a {self.name} item shows two stimuli: choose the second"
+        elif self.paired and first is not None and second.pk == first.pk:
+            out["second"] = "this is the first stimulus again: choose another one to compare it with"
+        elif not self.paired and second is not None:
+            out["second"] = f"a {self.name} item shows one stimulus: leave the second empty"
+        valid = self.all_canonical_answers()
+        if role in ("gold", "trap"):
+            if not (isinstance(expected, list) and expected and all(e in valid for e in expected)):
+                out["expected"] = f"an attention check needs the answers that pass, among {', '.join(valid)}"
+        elif expected:
+            out["expected"] = "only attention checks (gold and trap items) have expected answers: leave it empty"
+        if role == "trap" and first is not None and first.role != "trap":
+            out["first"] = "a trapping item shows a trapping card: choose a stimulus of role 'trap'"
+        return out
+
     def trap_expected(self, card_answer: str) -> list[str] | None:
         """The canonical answers that pass a trapping item whose card asks for ``card_answer``;
         None when the card asks for something this kind cannot answer."""

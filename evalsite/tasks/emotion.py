@@ -168,6 +168,14 @@ class EmotionKind(TaskKind):
 
     # ---- simulated raters: right at a rate (per condition if given), otherwise another emotion
 
+    def item_problems(self, *, role: str, first, second, emotion: str, expected) -> dict[str, str]:
+        out = super().item_problems(role=role, first=first, second=second, emotion=emotion, expected=expected)
+        if role == "test" and emotion not in EMOTIONS:
+            out["emotion"] = "an emotion item needs its true emotion (the answer recognition is scored against)"
+        elif role == "test" and first is not None and first.emotion and first.emotion != emotion:
+            out["emotion"] = f"the clip was made as {first.emotion}, not {emotion}: give its own emotion"
+        return out
+
     def simulated_answer(self, behaviour: dict, item, *, swapped: bool, rng: np.random.Generator) -> str:
         recognition = behaviour.get("recognition", 0.7)
         rate = recognition.get(item.condition, 0.7) if isinstance(recognition, dict) else float(recognition)
