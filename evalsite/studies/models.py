@@ -184,6 +184,18 @@ class Study(models.Model):
             raise ValidationError({problem[0]: problem[1]})
         if self.dry_run_of_id and self.is_open:
             raise ValidationError({"is_open": "a dry run's copy holds simulated raters only and cannot be opened"})
+        # The spec files' rules (spec.py), for a study set up or edited in the admin.
+        from evalsite.studies.spec import LIMITS, completion_url_problem
+
+        problems = {
+            name: f"at most {most:,}"
+            for name, most in LIMITS.items()
+            if isinstance(getattr(self, name), int) and getattr(self, name) > most
+        }
+        if url_problem := completion_url_problem(self.completion_url, self.platform):
+            problems["completion_url"] = url_problem.replace("'completion_url' ", "")
+        if problems:
+            raise ValidationError(problems)
 
     @property
     def accepts_participants(self) -> bool:

@@ -116,7 +116,7 @@ def _whole_number(spec: dict, name: str, default: int, problems: list[str], leas
     return value
 
 
-def _completion_url_problem(url, platform: str) -> str | None:
+def completion_url_problem(url, platform: str) -> str | None:
     if not isinstance(url, str):
         return f"'completion_url' must be a string, not {url!r}"
     if not url:
@@ -190,7 +190,7 @@ def plan_study(spec: dict) -> StudyPlan:
     if platform not in Study.Platform.values:
         problems.append(f"'platform' must be one of {', '.join(Study.Platform.values)}, not {platform!r}")
     completion_url = spec.get("completion_url", "")
-    problem = _completion_url_problem(completion_url, platform)
+    problem = completion_url_problem(completion_url, platform)
     if problem:
         problems.append(problem)
         completion_url = ""

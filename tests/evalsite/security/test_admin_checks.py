@@ -174,3 +174,25 @@ def test_a_bad_upload_is_refused_with_a_message_and_nothing_is_kept(
     assert not (media_root / "stimuli").exists() or not [
         p for p in (media_root / "stimuli").iterdir() if p.name.startswith(".") or "clip" in p.name
     ]
+
+
+@pytest.mark.parametrize(
+    ("field", "value", "message"),
+    [
+        ("completion_url", "javascript:alert(1)", "must be an http or https address"),
+        ("completion_url", "https://lab.example/done", "must contain {code}"),
+        ("ratings_per_item", str(10**9), "at most 100,000"),
+        ("reservation_timeout", str(10**8), "at most 604,800"),
+    ],
+)
+def test_study_settings_follow_the_spec_rules_in_the_admin(admin_client, preference, stimuli, field, value, message):
+    from evalsite.studies.models import Study
+
+    Study.objects.filter(pk=preference.pk).update(platform="generic", completion_url="https://lab.example/{code}")
+    preference.refresh_from_db()
+    item = {"first": stimuli["base", "sad"].pk, "second": stimuli["full", "sad"].pk, "emotion": "sad"}
+    data = {**_inline_post(preference, item), field: value}
+    answer = admin_client.post(f"/admin/studies/study/{preference.pk}/change/", data)
+    assert answer.status_code == 200 and message in _errors(answer.content.decode())
+    preference.refresh_from_db()
+    assert getattr(preference, field) != (int(value) if value.isdigit() else value)
