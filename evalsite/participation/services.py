@@ -110,6 +110,9 @@ def session_start(
                     "the resume code shown on that page",
                     code="session_elsewhere",
                 )
+            # Back after its places lapsed (or, never shown an item, after the provisional time):
+            # they are checked for room before last_seen makes them live again, as on `next`.
+            _reclaim(existing, study, now)
             existing.last_seen = now
             existing.save(update_fields=["last_seen"])
             return SessionStart(existing, resumed=True)

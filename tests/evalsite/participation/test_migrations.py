@@ -41,3 +41,49 @@ def test_responses_stored_before_the_copies_get_their_assignments_values(clip_li
     disagree = ~Q(session_id=F("assignment__session_id")) | ~Q(item_id=F("assignment__item_id"))
     disagree |= ~Q(swapped=F("assignment__swapped")) | ~Q(study_id=F("assignment__session__study_id"))
     assert not Response.objects.filter(disagree).exists()
+
+
+@pytest.mark.django_db(transaction=True)
+def test_sessions_shown_an_item_before_first_served_existed_are_not_provisional(clip_library, media_root):
+    from evalsite.participation.models import Assignment, Session
+
+    add_stimuli(clip_library, systems=["base", "full"], sentences=["s1", "s2"], emotions=["happy"])
+    study = create_study(kind="preference", systems=["base", "full"], sentences=["s1", "s2"], emotions=["happy"])
+    take_study(study, "shown", seed=1)
+    try:
+        _migrate(("participation", "0006_start_windows"))
+        _migrate(("participation", "0007_first_served"))  # the fill runs over the stored sessions
+    finally:
+        _migrate()
+    session = Session.objects.get(participant_id="shown")
+    first = Assignment.objects.filter(session=session).order_by("served").first().served
+    assert session.first_served == first
+
+
+@pytest.mark.django_db(transaction=True)
+def test_dry_run_copies_made_before_the_link_are_linked_and_closed(clip_library, media_root):
+    from evalsite.studies.models import Study
+
+    add_stimuli(clip_library, systems=["full"], sentences=["s1"], emotions=["happy"])
+    study = create_study(kind="realism", systems=["full"], sentences=["s1"], emotions=["happy"])
+    try:
+        _migrate(("studies", "0006_code_expired"))
+        with connection.cursor() as cursor:  # a copy as the old design page made it: open, unlinked
+            cursor.execute(
+                f"INSERT INTO {Study._meta.db_table} (slug, title, kind, is_open, platform, ratings_per_item, "  # noqa: S608
+                "items_per_participant, allow_replay, reservation_timeout, max_attention_failures, consent_text, "
+                "instructions, completion_url, code_completed, code_failed_attention, code_no_consent, code_expired, "
+                "stopping_rule, adaptive_assignment, settled_items, stopped_reason, created) "
+                "SELECT slug || '-dry-run-1', '[dry run 1] ' || title, kind, %s, platform, ratings_per_item, "
+                "items_per_participant, allow_replay, reservation_timeout, max_attention_failures, consent_text, "
+                "instructions, completion_url, code_completed, code_failed_attention, code_no_consent, code_expired, "
+                "stopping_rule, adaptive_assignment, settled_items, stopped_reason, created "
+                f"FROM {Study._meta.db_table} WHERE id = %s",
+                [True, study.pk],
+            )
+        _migrate(("studies", "0007_dry_run_of"))
+    finally:
+        _migrate()
+    copy = Study.objects.get(slug=f"{study.slug}-dry-run-1")
+    assert copy.dry_run_of_id == study.pk and not copy.is_open and not copy.accepts_participants
+    assert Study.objects.get(pk=study.pk).dry_run_of_id is None

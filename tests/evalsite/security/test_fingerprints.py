@@ -72,6 +72,12 @@ def leave_one_out_accuracy(rows: list[tuple[tuple, str]]) -> float:
 @pytest.mark.slow
 @pytest.mark.django_db
 def test_demo_stimuli_do_not_identify_their_system(small_corpus, small_voice, media_root, settings):
+    from django.db import connection
+
+    if connection.vendor != "sqlite":
+        # The files and their headers do not depend on the database; one run (a minute of
+        # synthesis) checks them, and the PostgreSQL run's time goes to what does.
+        pytest.skip("media fingerprints are checked on the SQLite run")
     demo_stimuli(corpus_dir=small_corpus[0], voices=dict.fromkeys(AAM_KINDS, small_voice), size=160)
     client = Client()
     items = defaultdict(list)

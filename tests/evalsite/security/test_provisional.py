@@ -87,3 +87,23 @@ def test_the_api_answers_429_with_retry_after(client, small_study, settings):
     refused = client.post(url, {**body, "participant_id": "b"}, content_type="application/json")
     assert refused.status_code == 429 and refused.json()["error"] == "rate_limited"
     assert int(refused["Retry-After"]) >= 1
+
+
+def test_a_resumed_start_after_the_places_lapsed_does_not_take_them_back_from_others(small_study, settings):
+    settings.EVALSITE_PROVISIONAL_RESERVATION = 60
+    bot = services.session_start(
+        study=small_study, participant_id="bot", consent=True, now=T0, browser_key="bots-own-key"
+    ).session  # one place, never loaded
+    bot_item = bot.assignments.get().item_id
+    later = T0 + dt.timedelta(seconds=90)
+    others = [start(small_study, f"p{k}", later) for k in range(4)]  # all four places, the bot's too
+    for session in others:
+        services.current_assignment(session, now=later)
+    # The bot starts again with its own browser key (a reload): its item is full now, so it is
+    # withdrawn, not counted as a fifth place.
+    again = services.session_start(
+        study=small_study, participant_id="bot", consent=True, now=later, browser_key="bots-own-key"
+    )
+    assert again.resumed
+    kept = again.session.assignments.filter(withdrawn=False, item_id=bot_item)
+    assert not kept.exists()
