@@ -109,3 +109,41 @@ def test_demo_stimuli_do_not_identify_their_system(small_corpus, small_voice, me
         by_item[feature[0]].append(system)
     chance = np.mean([max(s.count(x) for x in s) / len(s) for s in by_item.values()])
     assert leave_one_out_accuracy(rows) <= chance + 0.05
+
+
+@pytest.mark.django_db
+def test_two_systems_files_given_in_different_forms_are_served_alike(tmp_path, media_root):
+    """The reported leaks, on both databases: one system's files tagged, as WAV and as MP4 with a
+    bigger picture budget; the other's plain, as M4A. Served, they cannot be told apart."""
+    from evalsite.studies.models import Sentence, System
+    from evalsite.studies.services import stimulus_create
+    from tests.evalsite.factories import make_clip
+
+    ffmpeg = imageio_ffmpeg.get_ffmpeg_exe()
+    sentence = Sentence.objects.create(key="s1", text="A sentence.")
+    tagged_video = tmp_path / "original.mp4"
+    plain = make_clip(tmp_path / "plain.mp4", 1.0, colour=(200, 40, 40))
+    source = make_clip(tmp_path / "source.mp4", 1.0, colour=(40, 200, 40))
+    subprocess.run(
+        [ffmpeg, "-loglevel", "error", "-y", "-i", str(source), "-c:v", "libx264", "-crf", "0", "-c:a", "copy",
+         "-metadata", "title=ORIGINAL FOOTAGE", "-metadata", "comment=camera A", str(tagged_video)],
+        check=True,
+    )  # fmt: skip
+    wav, m4a = tmp_path / "original.wav", tmp_path / "synthetic.m4a"
+    subprocess.run([ffmpeg, "-loglevel", "error", "-y", "-i", str(source), "-vn", str(wav)], check=True)
+    subprocess.run([ffmpeg, "-loglevel", "error", "-y", "-i", str(plain), "-vn", "-c:a", "aac", str(m4a)], check=True)
+    original = System.objects.create(slug="original", name="original")
+    synthetic = System.objects.create(slug="full", name="full")
+    made = {
+        ("original", "av"): stimulus_create(path=tagged_video, system=original, sentence=sentence, modality="av"),
+        ("full", "av"): stimulus_create(path=plain, system=synthetic, sentence=sentence, modality="av"),
+        ("original", "audio"): stimulus_create(path=wav, system=original, sentence=sentence, modality="audio"),
+        ("full", "audio"): stimulus_create(path=m4a, system=synthetic, sentence=sentence, modality="audio"),
+    }
+    client = Client()
+    for modality in ("av", "audio"):
+        a, b = (features(client, made[system, modality]) for system in ("original", "full"))
+        for name in ("url_shape", "headers", "container", "size"):
+            assert a[name] == b[name], (modality, name, a[name], b[name])
+        assert abs(a["duration"] - b["duration"]) <= 1 / 25 + 1e-6
+        assert "ORIGINAL" not in a["container"] and "camera" not in a["container"]
