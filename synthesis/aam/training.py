@@ -10,6 +10,7 @@ import numpy as np
 from synthesis.aam.procrustes import apply, generalised_procrustes, similarity
 from synthesis.corpus import Corpus
 from synthesis.errors import ArgumentError, UsageError
+from synthesis.progress import Progress
 
 
 @dataclass
@@ -48,12 +49,15 @@ class TrainingSet:
     extension_points: np.ndarray
 
     @classmethod
-    def from_corpus(cls, corpus: Corpus, n_frames: int = 71, clip_stride: int = 1) -> TrainingSet:
+    def from_corpus(
+        cls, corpus: Corpus, n_frames: int = 71, clip_stride: int = 1, progress: Progress | None = None
+    ) -> TrainingSet:
         """The corpus's rotation and blink clips and ``n_frames`` training frames from its speech.
 
         Frames are chosen per emotion (equal shares) by farthest-point sampling of the face shapes
         after Procrustes alignment, so that mouth shapes and expressions are spread out rather
-        than drawn at random. Only ``train`` clips are used.
+        than drawn at random. Only ``train`` clips are used. ``progress`` is told the number of
+        clips to decode, and each one decoded (decoding is most of the time).
         """
         if n_frames < 6:
             raise ArgumentError("n_frames", n_frames, "must be >= 6 (one per emotion)")
@@ -74,14 +78,18 @@ class TrainingSet:
             pool = [(clip, i) for clip in speech if clip["emotion"] == emotion for i in range(clip["frames"])]
             shapes = np.stack([corpus.landmarks(clip)[i, face] for clip, i in pool])
             chosen += [pool[k] for k in farthest_point_sample(shapes, int(share))]
-        frames = _gather(corpus, chosen)
+        if progress is not None:
+            decoded = {clip["id"] for clip, _ in chosen}
+            progress.start(len(decoded) + sum(1 for kind in ("rotation", "blink") if corpus.clips(kind)))
+        tick = progress.tick if progress is not None else None
+        frames = _gather(corpus, chosen, tick)
 
         def whole(kind):
             clips = corpus.clips(kind)
             if not clips:
                 return None
             clip = clips[0]
-            return _gather(corpus, [(clip, i) for i in range(0, clip["frames"], clip_stride)])
+            return _gather(corpus, [(clip, i) for i in range(0, clip["frames"], clip_stride)], tick)
 
         return cls(frames, whole("rotation"), whole("blink"), corpus.groups, face, corpus.extension_points)
 
@@ -160,7 +168,7 @@ def farthest_point_sample(shapes: np.ndarray, n: int) -> list[int]:
     return chosen
 
 
-def _gather(corpus: Corpus, picks: list[tuple[dict, int]]) -> Sample:
+def _gather(corpus: Corpus, picks: list[tuple[dict, int]], tick=None) -> Sample:
     by_clip: dict[str, list[int]] = {}
     clips = {}
     for clip, index in picks:
@@ -175,4 +183,6 @@ def _gather(corpus: Corpus, picks: list[tuple[dict, int]]) -> Sample:
         images.append(frames[indices])
         landmarks.append(points[indices])
         order += [(clip_id, i) for i in indices]
+        if tick is not None:
+            tick(1)
     return Sample(np.concatenate(images), np.concatenate(landmarks))

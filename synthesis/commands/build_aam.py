@@ -52,15 +52,23 @@ def run(args: argparse.Namespace) -> int:
         raise UsageError(f"--modes {args.modes} must be from 1 to {MAX_MODES}")
     if (args.corpus is None) == (args.images is None):
         raise UsageError("give either a CORPUS directory or --images DIR, not both and not neither")
+    try:
+        estimator = AAM(args.kind, args.modes)  # its settings are checked before any frame is read
+    except ValueError as error:
+        raise UsageError(str(error)) from error
     if args.images is not None:
         data = TrainingSet.from_images(args.images)
         source = str(args.images)
     else:
-        data = TrainingSet.from_corpus(Corpus.open(args.corpus), args.train_frames)
+        from synthesis.commands.progress import CountBar
+
+        corpus = Corpus.open(args.corpus)
+        with CountBar("reading frames", "clip") as bar:
+            data = TrainingSet.from_corpus(corpus, args.train_frames, progress=bar)
         source = str(args.corpus)
     check_enough_frames(len(data.frames), args.modes, source)
     try:
-        model = AAM(args.kind, args.modes).fit(data)
+        model = estimator.fit(data)
     except ValueError as error:
         raise UsageError(str(error)) from error
     save_model(model, args.output)
