@@ -3,12 +3,16 @@
 One schema per endpoint is both what the document says and what the API enforces, so the two
 cannot drift apart. This reads the subset of JSON Schema those schemas use: ``type`` (one name or
 a list), ``required``, ``properties``, ``additionalProperties`` (a schema or false),
-``maxProperties``, ``enum``, ``minLength``/``maxLength``, ``minimum``/``maximum``. A property's
+``maxProperties``, ``propertyNames``, ``enum``, ``minLength``/``maxLength``, ``pattern`` (a
+Python regular expression, searched as JSON Schema does, so keep to the syntax both share),
+``minimum``/``maximum``; ``x-pattern-says`` words a pattern for its refusal. A property's
 ``x-error`` names the error code its failure is reported with (the code the service would give
 for the same value), so clients see one code per field whichever layer refused it.
 """
 
 from __future__ import annotations
+
+import re
 
 from evalsite.core.errors import BadRequest
 
@@ -56,6 +60,11 @@ def _problem(value, schema: dict, where: str, code: str | None = None) -> tuple[
         choices = ", ".join(repr(c) for c in schema["enum"])
         return f"{where} must be one of {choices}, not {_short(value)}", code
     if isinstance(value, str):
+        if "pattern" in schema and not re.search(schema["pattern"], value):
+            return (
+                f"{where} {_short(value)} is not allowed here ({schema.get('x-pattern-says', 'see the API document')})",
+                code,
+            )
         if len(value) < schema.get("minLength", 0):
             return f"{where} must have at least {schema['minLength']} characters", code
         if "maxLength" in schema and len(value) > schema["maxLength"]:
@@ -78,7 +87,10 @@ def _object_problem(value: dict, schema: dict, where: str, code: str | None):
     if "maxProperties" in schema and len(value) > schema["maxProperties"]:
         return f"{where} has {len(value)} entries; at most {schema['maxProperties']}", code
     extra = schema.get("additionalProperties", True)
+    names = schema.get("propertyNames")
     for name, item in value.items():
+        if names is not None and (found := _problem(name, names, f"a key of {where}", code)) is not None:
+            return found
         inner = f"{name}" if where == "the body" else f"{where}[{name!r}]"
         if name in properties:
             found = _problem(item, properties[name], inner, code)

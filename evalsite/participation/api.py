@@ -28,9 +28,10 @@ class MethodNotAllowed(ApiError):
     code = "method_not_allowed"
 
 
-def api_view(*methods: str, body_schema: dict | None = None):
+def api_view(*methods: str, body_schema=None):
     """JSON in, JSON out; refuse other methods, oversize and malformed bodies, and bodies that
-    ``body_schema`` (the schema the OpenAPI document publishes) refuses, with an ApiError."""
+    ``body_schema`` (the schema the OpenAPI document publishes, or a function returning it)
+    refuses, with an ApiError."""
 
     def decorate(view):
         @functools.wraps(view)
@@ -53,7 +54,7 @@ def api_view(*methods: str, body_schema: dict | None = None):
                     raise PayloadTooLarge(f"the body is over the limit of {MAX_BODY_BYTES} bytes")
                 body = jsonbody.parse(raw)
                 if body_schema is not None:
-                    schema.validate_body(body, body_schema)
+                    schema.validate_body(body, body_schema() if callable(body_schema) else body_schema)
             return view(request, body, *args, **kwargs)
 
         return wrapper
@@ -116,7 +117,7 @@ def session_next(request, body, token):
     return JsonResponse(selectors.shown_payload(session, current, upcoming, selectors.progress(session)))
 
 
-@api_view("POST", body_schema=openapi_doc.RESPONSE_BODY)
+@api_view("POST", body_schema=openapi_doc.response_body)
 def session_responses(request, body, token):
     session = _session(token)
     recorded = services.response_record(

@@ -75,48 +75,72 @@ TOKEN = {"name": "token", "in": "path", "required": True, "schema": {"type": "st
 
 # The request bodies: published in the document and enforced by the API (evalsite/core/schema.py)
 # before a view runs. ``x-error`` is the error code of a field's refusal, the services' own.
+# Every body these schemas allow fits in the 16 KiB a body may have, even with every character
+# escaped (6 bytes each), so that no valid body is refused for its size.
 ITEM_ID = {"type": "integer", "minimum": 1, "maximum": 2**63 - 1, "x-error": "invalid_item"}
 SHORT_TEXT = 200
+# No NUL (PostgreSQL text cannot hold it); an id has one character that is not a blank.
+NO_NUL = {"pattern": "^[^\\u0000]*$", "x-pattern-says": "no NUL characters"}
+ID_TEXT = {
+    "pattern": "^[^\\u0000]*[^\\u0000\\t\\n\\r ][^\\u0000]*$",
+    "x-pattern-says": "something other than blanks, and no NUL characters",
+}
 
+# Unknown fields are refused: the bodies are small and the page sends exactly these.
 START_BODY = {
     "type": "object",
+    "additionalProperties": False,
     "required": ["participant_id", "consent"],
     "properties": {
-        "participant_id": {"type": "string", "minLength": 1, "maxLength": SHORT_TEXT, "x-error": "invalid_participant"},
+        "participant_id": {
+            "type": "string", "minLength": 1, "maxLength": SHORT_TEXT, **ID_TEXT, "x-error": "invalid_participant",
+        },
         "platform": {
             "type": "object",
-            "maxProperties": 20,
-            "additionalProperties": {"type": "string", "maxLength": 500},
+            "maxProperties": 10,
+            "propertyNames": {"type": "string", "maxLength": 40, **NO_NUL},
+            "additionalProperties": {"type": "string", "maxLength": 100, **NO_NUL},
             "x-error": "invalid_platform",
         },
         "consent": {"type": "boolean", "x-error": "invalid_consent"},
         "browser_key": {"type": "string", "minLength": 1, "maxLength": SHORT_TEXT, "x-error": "invalid_browser_key"},
         "resume_code": {"type": "string", "minLength": 1, "maxLength": SHORT_TEXT, "x-error": "invalid_resume_code"},
     },
-}
-RESPONSE_BODY = {
-    "type": "object",
-    "required": ["item", "answer", "response_ms"],
-    "properties": {
-        "item": ITEM_ID,
-        "answer": {"type": "string", "maxLength": 40, "x-error": "invalid_answer"},
-        "response_ms": {"type": "integer", "minimum": 0, "maximum": 86_400_000, "x-error": "invalid_response_ms"},
-        "played": {
-            "type": "object",
-            "maxProperties": 10,
-            "additionalProperties": {"type": "number", "minimum": 0, "maximum": 86_400},
-            "x-error": "invalid_played",
+}  # fmt: skip
+
+
+def response_body() -> dict:
+    """The answer's schema: ``answer`` is one of the registered kinds' choices (which of them the
+    item shown takes is a rule of the session's state: 409 ``invalid_answer`` otherwise)."""
+    answers = sorted({choice for kind in KINDS.values() for choice in kind.choice_values()})
+    return {
+        "type": "object",
+        "additionalProperties": False,
+        "required": ["item", "answer", "response_ms"],
+        "properties": {
+            "item": ITEM_ID,
+            "answer": {"enum": answers, "x-error": "invalid_answer"},
+            "response_ms": {"type": "integer", "minimum": 0, "maximum": 86_400_000, "x-error": "invalid_response_ms"},
+            "played": {
+                "type": "object",
+                "maxProperties": 10,
+                "propertyNames": {"type": "string", "maxLength": 20},
+                "additionalProperties": {"type": "number", "minimum": 0, "maximum": 86_400},
+                "x-error": "invalid_played",
+            },
         },
-    },
-}
+    }
+
+
 EVENT_BODY = {
     "type": "object",
+    "additionalProperties": False,
     "required": ["event"],
     "properties": {
         "item": {**ITEM_ID, "type": ["integer", "null"]},
-        "slot": {"type": "string", "maxLength": 10, "x-error": "invalid_event"},
+        "slot": {"type": "string", "maxLength": 10, **NO_NUL, "x-error": "invalid_event"},
         "event": {"enum": ["error", "stalled", "play", "ended"], "x-error": "invalid_event"},
-        "detail": {"type": "string", "maxLength": 2000, "x-error": "invalid_event"},
+        "detail": {"type": "string", "maxLength": 2000, **NO_NUL, "x-error": "invalid_event"},
     },
 }
 
@@ -191,7 +215,7 @@ def openapi_document() -> dict:
                 "post": {
                     "summary": "Answer the current item",
                     "parameters": [TOKEN],
-                    "requestBody": _body(RESPONSE_BODY),
+                    "requestBody": _body(response_body()),
                     "responses": {
                         "201": _json(
                             {

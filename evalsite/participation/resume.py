@@ -39,10 +39,16 @@ def _normalised(code: str) -> str:
 
 def may_resume(session, *, key: str | None, code: str | None, platform: dict, prolific: bool) -> bool:
     """Whether this start request proves it comes from the session's participant."""
-    if key and session.browser_key_hash and hmac.compare_digest(key_hash(key), session.browser_key_hash):
+    if key and session.browser_key_hash and _same(key_hash(key), session.browser_key_hash):
         return True
-    if code and hmac.compare_digest(_normalised(code), _normalised(resume_code(session.token))):
+    if code and _same(_normalised(code), _normalised(resume_code(session.token))):
         return True
     submission = str(platform.get("SESSION_ID", "")) if prolific else ""
     stored = str(session.platform.get("SESSION_ID", ""))
-    return bool(submission) and hmac.compare_digest(submission, stored)
+    return bool(submission) and _same(submission, stored)
+
+
+def _same(given: str, known: str) -> bool:
+    """A constant-time comparison; as bytes, since compare_digest refuses non-ASCII strings (a
+    resume code typed with an accent had been a 500)."""
+    return hmac.compare_digest(given.encode("utf-8"), known.encode("utf-8"))

@@ -28,6 +28,7 @@ from evalsite.tasks import kind_of
 # Browsers report playback to about a frame; a clip counts as watched within this much of its end.
 PLAY_TOLERANCE = 0.25
 MAX_PARTICIPANT_ID = 200
+ID_BLANKS = " \t\n\r"
 
 
 @dataclass
@@ -72,9 +73,11 @@ def session_start(
     closed or a full study.
     """
     now = _now(now)
-    if not isinstance(participant_id, str) or not participant_id.strip() or "\x00" in participant_id:
+    # (Blanks are the four of ID_BLANKS, as the request schema's pattern says: Python's own
+    # strip() would also take characters that JSON Schema's \s does not.)
+    if not isinstance(participant_id, str) or not participant_id.strip(ID_BLANKS) or "\x00" in participant_id:
         raise BadRequest("participant_id must be a non-empty string", code="invalid_participant")
-    participant_id = participant_id.strip()
+    participant_id = participant_id.strip(ID_BLANKS)
     if len(participant_id) > MAX_PARTICIPANT_ID:
         raise BadRequest(f"participant_id is longer than {MAX_PARTICIPANT_ID} characters", code="invalid_participant")
     if not isinstance(consent, bool):
@@ -358,7 +361,7 @@ def _answerable(
     candidates = rows.assignments(session, item_id=item_id, limit=1 + _FOLLOWING, for_update=lock)
     found = candidates[0] if candidates and candidates[0].item_id == item_id else None
     if found is None or found.withdrawn:
-        raise BadRequest(f"item {item_id} is not assigned to this session", code="item_not_assigned")
+        raise Conflict(f"item {item_id} is not assigned to this session", code="item_not_assigned")
     if found.answered is not None:
         raise Conflict(f"item {item_id} has been answered already", code="already_answered")
     # The item being shown is the pending one placed first.
@@ -400,7 +403,7 @@ def _check_watched(kind, found: Assignment, played: dict[str, float], now: dt.da
     slots = kind.slot_stimuli(found.item, swapped=found.swapped)
     for slot, stimulus in slots:
         if played.get(slot, 0.0) < stimulus.duration - PLAY_TOLERANCE:
-            raise BadRequest(
+            raise Conflict(
                 f"the {slot} clip was played for {played.get(slot, 0.0):.1f} s of {stimulus.duration:.1f} s: "
                 "watch it to the end before answering",
                 code="not_watched",
@@ -408,7 +411,7 @@ def _check_watched(kind, found: Assignment, played: dict[str, float], now: dt.da
     longest = max(stimulus.duration for _, stimulus in slots)
     elapsed = (now - found.served).total_seconds()
     if elapsed < longest - PLAY_TOLERANCE:
-        raise BadRequest(
+        raise Conflict(
             f"answered {elapsed:.1f} s after the item was shown, but its clip lasts {longest:.1f} s",
             code="answered_too_soon",
         )

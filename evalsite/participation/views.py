@@ -13,7 +13,8 @@ PROLIFIC_PARAMETERS = ("PROLIFIC_PID", "STUDY_ID", "SESSION_ID")
 
 def participant_from_query(query) -> tuple[str, dict]:
     """The participant's id and platform parameters from the entry URL's query string."""
-    platform = {name: query[name] for name in PROLIFIC_PARAMETERS if query.get(name)}
+    # (Cut to what the API takes, so that an over-long parameter cannot strand the participant.)
+    platform = {name: query[name][:100] for name in PROLIFIC_PARAMETERS if query.get(name)}
     participant = query.get("PROLIFIC_PID") or query.get("participant") or ""
     return participant.strip()[:200], platform
 

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from evalsite.core.errors import BadRequest
+from evalsite.core.errors import BadRequest, Conflict
 
 
 @dataclass(frozen=True)
@@ -126,11 +126,13 @@ class TaskKind:
         return [choice.value for choice in self.choices]
 
     def validate(self, answer) -> str:
-        """Return ``answer`` when it is one of the choices; raise ``BadRequest`` naming it otherwise."""
+        """Return ``answer`` when it is one of the choices; raise otherwise, naming it: ``Conflict``
+        (409) for an answer of another kind (the request schema allows every kind's), so that a
+        schema-valid answer is refused as a mismatch with the item shown, ``BadRequest`` for
+        anything else."""
         if not isinstance(answer, str) or answer not in self.choice_values():
-            raise BadRequest(
-                f"answer {answer!r} is not one of {', '.join(self.choice_values())}", code="invalid_answer"
-            )
+            error = Conflict if isinstance(answer, str) else BadRequest
+            raise error(f"answer {answer!r} is not one of {', '.join(self.choice_values())}", code="invalid_answer")
         return answer
 
     def canonical(self, answer: str, *, swapped: bool) -> str:

@@ -96,7 +96,7 @@ def test_another_sessions_item_is_400(client, study, clip_library):
     their_item = current(client, theirs)
     current(client, mine)
     body = {"item": their_item["id"], "answer": "left", "response_ms": 500, "played": {"main": 1}}
-    assert_error(post(client, f"/api/v1/sessions/{mine}/responses", body), 400, "item_not_assigned")
+    assert_error(post(client, f"/api/v1/sessions/{mine}/responses", body), 409, "item_not_assigned")
     assert Response.objects.count() == 0
 
 
@@ -104,7 +104,7 @@ def test_an_item_never_assigned_anywhere_is_400(client, study):
     token = start(client, study)
     current(client, token)
     body = {"item": 999_999, "answer": "left", "response_ms": 500, "played": {}}
-    assert_error(post(client, f"/api/v1/sessions/{token}/responses", body), 400, "item_not_assigned")
+    assert_error(post(client, f"/api/v1/sessions/{token}/responses", body), 409, "item_not_assigned")
 
 
 def test_answering_ahead_of_the_current_item_is_refused(client, study):
@@ -125,7 +125,7 @@ def test_must_watch_every_clip_to_the_end(client, clip_library, media_root):
     played["right"] = 0.3
     body = {"item": item["id"], "answer": "left", "response_ms": 500, "played": played}
     answer = post(client, f"/api/v1/sessions/{token}/responses", body)
-    assert_error(answer, 400, "not_watched")
+    assert_error(answer, 409, "not_watched")
     assert "right clip" in answer.json()["message"]
     assert Response.objects.count() == 0
 
@@ -137,7 +137,7 @@ def test_an_answer_sooner_than_the_clip_lasts_is_refused(client, clip_library, m
     item = current(client, token)
     # The browser claims it played the whole clip, but the server sent the item moments ago.
     body = {"item": item["id"], "answer": "3", "response_ms": 3100, "played": {"main": 3.0}}
-    assert_error(post(client, f"/api/v1/sessions/{token}/responses", body), 400, "answered_too_soon")
+    assert_error(post(client, f"/api/v1/sessions/{token}/responses", body), 409, "answered_too_soon")
     assert Response.objects.count() == 0
 
 

@@ -9,7 +9,6 @@ import pytest
 import schemathesis
 from django.core.wsgi import get_wsgi_application
 from hypothesis import HealthCheck, settings
-from schemathesis import checks
 from schemathesis.config import SchemathesisConfig
 
 from evalsite.participation import services
@@ -69,13 +68,10 @@ def test_participant_api_never_fails_with_a_server_error(case, live_session):
 
 
 # Every schemathesis check (status codes and content types the document declares, response
-# bodies against their schemas, schema-invalid data refused, Allow headers, ...), on
-# VTTS_FUZZ_EXAMPLES cases per operation (default 100; docs/reliability.md records a run of 1,000
-# per operation, 5,000 cases over the five). One check is left out: positive_data_acceptance
-# expects every schema-valid body to be taken, but an answer is also refused (400) for rules of
-# the session's state that no schema can state (the item must be the one shown, its clip played
-# to the end). That the API's own validator accepts exactly what the schema allows is checked
-# against jsonschema-rs in test_request_schema.py instead.
+# bodies against their schemas, schema-invalid data refused, schema-valid data taken or refused
+# only as a conflict with the session's state, Allow headers, ...), on VTTS_FUZZ_EXAMPLES cases
+# per operation (default 100; docs/reliability.md records a run of 1,000 per operation, 5,000
+# cases over the five).
 EXAMPLES = int(os.environ.get("VTTS_FUZZ_EXAMPLES", "100"))
 
 
@@ -88,4 +84,4 @@ def test_every_schemathesis_check_holds(case, live_session):
         case.path_parameters["token"] = live_session.token
     if "slug" in (case.path_parameters or {}) and hash(str(case.body)) % 2 == 0:
         case.path_parameters["slug"] = "fuzz"
-    case.call_and_validate(excluded_checks=[checks.positive_data_acceptance])
+    case.call_and_validate()

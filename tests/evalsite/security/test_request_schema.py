@@ -14,7 +14,7 @@ from evalsite.core.errors import BadRequest
 from evalsite.core.schema import validate_body
 from evalsite.participation import openapi
 
-BODIES = {"start": openapi.START_BODY, "response": openapi.RESPONSE_BODY, "event": openapi.EVENT_BODY}
+BODIES = {"start": openapi.START_BODY, "response": openapi.response_body(), "event": openapi.EVENT_BODY}
 
 
 def accepted(body, schema) -> bool:
@@ -40,6 +40,8 @@ def near_limits(schema: dict):
     if "string" in types:
         low, high = schema.get("minLength", 0), schema.get("maxLength", 50)
         options.append(st.integers(max(low - 1, 0), high + 1).map(lambda n: "x" * n))
+        if "pattern" in schema:  # blanks, NULs and what JSON Schema's and Python's \s disagree on
+            options.append(st.sampled_from(["", " ", "\t\n", "a\x00b", "\x00", "ok", " x ", "\x1c", "\ufeff"]))
     if "integer" in types or "number" in types:
         low, high = schema.get("minimum", -(2**63)), schema.get("maximum", 2**63)
         options.append(st.sampled_from([low - 1, low, low + 1, high - 1, high, high + 1]))
@@ -49,7 +51,9 @@ def near_limits(schema: dict):
         inner = schema.get("additionalProperties", {})
         value = near_limits(inner) if isinstance(inner, dict) else others
         size = schema.get("maxProperties", 3) + 1
-        options.append(st.dictionaries(st.text(min_size=1, max_size=4), value, max_size=size))
+        key_length = schema.get("propertyNames", {}).get("maxLength", 4) + 1
+        keys = st.one_of(st.text(min_size=1, max_size=4), st.integers(1, key_length).map(lambda n: "k" * n))
+        options.append(st.dictionaries(keys, value, max_size=size))
     return st.one_of(options)
 
 
@@ -77,11 +81,15 @@ def test_the_validator_agrees_with_jsonschema_rs(name, data):
         (openapi.START_BODY, {"participant_id": "p", "consent": 1}, "invalid_consent"),
         (openapi.START_BODY, {"participant_id": "p", "consent": True, "platform": {"a": 1}}, "invalid_platform"),
         (openapi.START_BODY, {"participant_id": "p", "consent": True, "browser_key": ""}, "invalid_browser_key"),
-        (openapi.RESPONSE_BODY, {"item": 2**63, "answer": "1", "response_ms": 5}, "invalid_item"),
-        (openapi.RESPONSE_BODY, {"item": True, "answer": "1", "response_ms": 5}, "invalid_item"),
-        (openapi.RESPONSE_BODY, {"item": 3, "answer": "1", "response_ms": -1}, "invalid_response_ms"),
-        (openapi.RESPONSE_BODY, {"item": 3, "answer": "1", "response_ms": 5, "played": {"a": -1}}, "invalid_played"),
-        (openapi.RESPONSE_BODY, {"item": 3, "answer": "x" * 41, "response_ms": 5}, "invalid_answer"),
+        (openapi.START_BODY, {"participant_id": " \t ", "consent": True}, "invalid_participant"),
+        (openapi.START_BODY, {"participant_id": "a\x00", "consent": True}, "invalid_participant"),
+        (openapi.START_BODY, {"participant_id": "p", "consent": True, "extra": 1}, "invalid_body"),
+        (openapi.START_BODY, {"participant_id": "p", "consent": True, "platform": {"k" * 41: "v"}}, "invalid_platform"),
+        (openapi.response_body(), {"item": 2**63, "answer": "1", "response_ms": 5}, "invalid_item"),
+        (openapi.response_body(), {"item": True, "answer": "1", "response_ms": 5}, "invalid_item"),
+        (openapi.response_body(), {"item": 3, "answer": "1", "response_ms": -1}, "invalid_response_ms"),
+        (openapi.response_body(), {"item": 3, "answer": "1", "response_ms": 5, "played": {"a": -1}}, "invalid_played"),
+        (openapi.response_body(), {"item": 3, "answer": "x" * 41, "response_ms": 5}, "invalid_answer"),
         (openapi.EVENT_BODY, {"event": "dance"}, "invalid_event"),
         (openapi.EVENT_BODY, {"event": "error", "detail": "d" * 2001}, "invalid_event"),
     ],
@@ -100,7 +108,7 @@ def test_the_served_document_holds_the_enforced_schemas(client):
         return paths[path]["post"]["requestBody"]["content"]["application/json"]["schema"]
 
     assert body_of("/api/v1/studies/{slug}/sessions") == openapi.START_BODY
-    assert body_of("/api/v1/sessions/{token}/responses") == openapi.RESPONSE_BODY
+    assert body_of("/api/v1/sessions/{token}/responses") == openapi.response_body()
     assert body_of("/api/v1/sessions/{token}/events") == openapi.EVENT_BODY
 
 
@@ -114,8 +122,8 @@ def test_the_api_refuses_what_the_schema_refuses_before_the_view(client):
 
 def test_an_integral_float_is_an_integer_as_json_schema_says():
     body = {"item": 7.0, "answer": "1", "response_ms": 1500.0}
-    validate_body(body, openapi.RESPONSE_BODY)
+    validate_body(body, openapi.response_body())
     assert body == {"item": 7, "answer": "1", "response_ms": 1500}
     assert all(type(body[k]) is int for k in ("item", "response_ms"))
     with pytest.raises(BadRequest):
-        validate_body({"item": 7.5, "answer": "1", "response_ms": 5}, openapi.RESPONSE_BODY)
+        validate_body({"item": 7.5, "answer": "1", "response_ms": 5}, openapi.response_body())

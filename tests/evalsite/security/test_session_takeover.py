@@ -81,3 +81,10 @@ def test_malformed_proofs_are_400_and_record_nothing(client, study, field, value
     answer = _start(client, study, **{field: value})
     assert answer.status_code == 400 and answer.json()["error"] == f"invalid_{field}"
     assert not Session.objects.exists()
+
+
+def test_a_resume_code_or_session_id_with_accents_is_refused_not_a_500(client, study):
+    assert _start(client, study, browser_key="the-victims-browser").status_code == 201
+    for body in ({"resume_code": "ÉCOLE-ÀÇÑ"}, {"platform": {"SESSION_ID": "sessión"}}):
+        refused = _start(client, study, browser_key="another-browser", **body)
+        assert refused.status_code == 409 and refused.json()["error"] == "session_elsewhere"

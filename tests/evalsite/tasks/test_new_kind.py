@@ -77,7 +77,7 @@ def test_a_kind_in_one_file_runs_a_study_end_to_end(client, admin_client, lipsyn
         f"/api/v1/sessions/{token}/responses",
         {"item": item["id"], "answer": "left", "response_ms": 400, "played": {"main": 0.2}},
     )
-    assert refused.status_code == 400 and refused.json()["error"] == "invalid_answer"
+    assert refused.status_code == 409 and refused.json()["error"] == "invalid_answer"  # a preference answer
 
     # base is judged out of sync, full in sync, by two raters each.
     def answer_for(item):

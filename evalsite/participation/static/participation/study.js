@@ -146,7 +146,7 @@
       item: current ? current.item.id : null,
       slot,
       event,
-      detail: detail || "",
+      detail: String(detail || "").slice(0, 2000),
     });
   }
 
