@@ -57,7 +57,8 @@ def counted(prefix: str = "") -> Q:
 
 
 def reserving(study: Study, now: dt.datetime, prefix: str = "") -> Q:
-    """Unanswered assignments whose session is active and was seen within the time-out."""
+    """Unanswered assignments whose session is active and was seen within the time-out (within
+    the provisional time, for a session never shown an item)."""
     window = live_window(study, now)
     return rules.pending_q(prefix) & rules.live_session_q(window.since, window.provisional_since, f"{prefix}session__")
 
