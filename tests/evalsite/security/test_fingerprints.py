@@ -78,7 +78,18 @@ def test_demo_stimuli_do_not_identify_their_system(small_corpus, small_voice, me
         # The files and their headers do not depend on the database; one run (a minute of
         # synthesis) checks them, and the PostgreSQL run's time goes to what does.
         pytest.skip("media fingerprints are checked on the SQLite run")
-    demo_stimuli(corpus_dir=small_corpus[0], voices=dict.fromkeys(AAM_KINDS, small_voice), size=160)
+    from evalsite.demo.build import demo_studies
+    from evalsite.studies.models import Study
+
+    voices = dict.fromkeys(AAM_KINDS, small_voice)
+    first = demo_stimuli(corpus_dir=small_corpus[0], voices=voices, size=160)
+    demo_studies(first["sentences"])
+    # The demo build is idempotent (on PostgreSQL, tests/evalsite/test_demo_setup.py checks it).
+    n = Stimulus.objects.count()
+    again = demo_stimuli(corpus_dir=small_corpus[0], voices=voices, size=160)
+    demo_studies(again["sentences"])
+    assert first["stimuli_made"] == n > 0 and again["stimuli_made"] == 0
+    assert Stimulus.objects.count() == n and Study.objects.count() == 3
     client = Client()
     items = defaultdict(list)
     for stimulus in Stimulus.objects.filter(role=Stimulus.Role.TEST).select_related("system", "sentence"):
