@@ -39,6 +39,7 @@ $(VENV)/.lock-test: requirements/lock-test.txt | $(BIN)/python
 	touch $@ $(VENV)/.lock-runtime
 
 $(DEMO_CORPUS)/corpus.json: | $(VENV)/.lock-runtime
+	@bash scripts/ensure-festival
 	mkdir -p $(dir $(DEMO_CORPUS))
 	$(BIN)/python -m synthesis record-corpus $(DEMO_CORPUS) $(DEMO_RECORD_ARGS) --preview
 
@@ -65,6 +66,7 @@ serve: $(VENV)/.lock-runtime
 
 # The whole suite (the slowest 20 tests listed at the end), then the database tests on PostgreSQL.
 test: $(VENV)/.lock-test
+	@bash scripts/ensure-festival
 	@bash scripts/ensure-chromium
 	@$(BIN)/python -m pytest --durations=20 $(PYTEST_ARGS); status=$$?; \
 	  if [ $$status -eq 5 ]; then echo "make test: pytest collected no tests"; fi; exit $$status
@@ -73,6 +75,7 @@ test: $(VENV)/.lock-test
 # The inner loop: everything but the tests marked slow (whole pipelines, corpora, servers) and the
 # browser tests, on SQLite; under 3 minutes on the 2-core machine. `make test` stays the full check.
 test-fast: $(VENV)/.lock-test
+	@bash scripts/ensure-festival
 	@$(BIN)/python -m pytest -m "not slow and not browser" -q $(PYTEST_ARGS); status=$$?; \
 	  if [ $$status -eq 5 ]; then echo "make test-fast: pytest collected no tests"; fi; exit $$status
 

@@ -177,6 +177,16 @@ class Synthesizer:
     def __init__(self, voice: Voice | Path | str):
         self.voice = voice if isinstance(voice, Voice) else load_voice(Path(voice))
 
+    def speaker(self, vector: np.ndarray):
+        """The sentence-to-speech function of this voice's engine in the expression ``vector``:
+        festival's voice with the emotion's delivery for a voice the default actor's corpus
+        trained, ``None`` (espeak-ng with ``prosody_for``) for the others."""
+        if speech_engine(self.voice) != "festival":
+            return None
+        from synthesis.actor.speech import actor_speech
+
+        return lambda sentence: actor_speech(sentence, vector, "festival")
+
     def synthesize(
         self,
         text: str,
@@ -192,8 +202,9 @@ class Synthesizer:
         ----------
         weights : dict of emotion name to weight, or ndarray of shape (6,)
         durations : {"audio", "model"}
-            Phone durations from espeak-ng's speech (lips and audio agree), or from the voice's
-            duration model (for video without audio).
+            Phone durations from the speech synthesizer (festival's for the default actor's voices,
+            espeak-ng's for the others; lips and audio agree), or from the voice's duration model
+            (for video without audio).
         """
         from synthesis.actor.expression import check_weight, emotion_vector, prosody_for
         from synthesis.frontend.analysis import analyse
@@ -215,7 +226,7 @@ class Synthesizer:
         voice = self.voice
         check_trained(voice, vector)
         lam = expression_lambda(vector, voice.stream.weights_)
-        utterance = analyse(text, prosody_for(vector), lead_in=LEAD_IN)
+        utterance = analyse(text, prosody_for(vector), lead_in=LEAD_IN, speak=self.speaker(vector))
         frames = phone_frames_from_times(utterance.phones, utterance.duration) if durations == "audio" else None
         static, used = generate_trajectory(
             voice.stream, voice.duration, voice.inventory, utterance.contexts, frames, lam
@@ -233,6 +244,14 @@ class Synthesizer:
             audio[: min(total, len(utterance.audio))] = utterance.audio[:total]
         size = size or int(voice.aam.backdrop_.shape[0])
         return Synthesis(params, audio, utterance.sample_rate, fps, utterance.phones, size, voice.aam)
+
+
+def speech_engine(voice: Voice) -> str:
+    """``"festival"`` for a voice trained on a corpus that festival spoke (the default actor's), so
+    that ``say`` speaks with the voice, the timing and the phone set its face learned from;
+    ``"espeak"`` for the others (imported recordings, whose labels come from espeak-ng's alignment,
+    and voices from before the field)."""
+    return voice.info.get("speech", "espeak")
 
 
 def check_trained(voice: Voice, vector: np.ndarray) -> None:
@@ -295,6 +314,8 @@ def train_voice(
         "seconds": time.perf_counter() - start,
         "lambdas": stream.weights_.round(4).tolist(),
         "emotions_trained": [e for e in EMOTIONS if any(c["emotion"] == e for c in sentences)],
+        # The voice speaks as its corpus was spoken (phone set, timing, voice): see speech_engine.
+        "speech": "festival" if corpus.index.get("speech", "").startswith("festival") else "espeak",
     }
     voice = Voice(aam, stream, duration, data.inventory, corpus.fps, info)
     save_voice(voice, output)

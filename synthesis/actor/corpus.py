@@ -17,8 +17,10 @@ from synthesis import EMOTIONS, __version__
 from synthesis.actor.render import ActorRenderer, FrameControls
 from synthesis.actor.sentences import load_sentences
 from synthesis.actor.sessions import ClipScript, blink_script, rotation_script, speech_script
-from synthesis.errors import ArgumentError
+from synthesis.actor.speech import ENGINES
+from synthesis.errors import ArgumentError, UsageError
 from synthesis.files import check_new_directory, staged_directory
+from synthesis.frontend import festival
 from synthesis.media import VideoWriter, write_wav
 
 # Frame sides the actor renders: from 64 (room for the features) to 1024 (16 times the default's work
@@ -27,7 +29,11 @@ MIN_SIZE, MAX_SIZE = 64, 1024
 
 FORMAT = "vtts-corpus"
 FORMAT_VERSION = 1
-HTK_UNITS = 10_000_000  # HTS label times are in 100 ns
+HTK_UNITS = 10_000_000
+SPEECH_ENGINES = {
+    "festival": f"festival {festival.VOICE}",
+    "espeak": "espeak-ng en-us",
+}  # HTS label times are in 100 ns
 
 
 @dataclass(frozen=True)
@@ -155,6 +161,7 @@ def record_corpus(
     test_fraction: float = 0.2,
     progress: Callable[[int, int], Callable[[int], None]] | None = None,
     preview: bool = False,
+    speech: str = "festival",
 ) -> dict:
     """Record the default actor's corpus into ``out``.
 
@@ -171,6 +178,9 @@ def record_corpus(
         Share of each emotion's sentences held out (the same sentences in every emotion).
     progress : callable, optional
         ``progress(total_frames, n_clips)`` returns a ``tick(n_frames)`` callback.
+    speech : {"festival", "espeak"}
+        The actor's voice: festival's HMM voice (US English, natural), or espeak-ng's formant
+        synthesis (the voice of corpora recorded before festival; needs no system package).
 
     Returns
     -------
@@ -183,6 +193,10 @@ def record_corpus(
         raise ArgumentError("fps", fps, "must be between 1 and 120")
     if not 0 <= seed < 2**32:
         raise ArgumentError("seed", seed, "must be a whole number from 0 to 4294967295")
+    if speech not in ENGINES:
+        raise ArgumentError("speech", speech, f"must be one of {', '.join(ENGINES)}")
+    if speech == "festival" and not festival.available():
+        raise UsageError(f"the actor speaks with festival's voice {festival.VOICE}: {festival.INSTALL_HINT}")
     out = Path(out)
     check_new_directory(out)
     plan = CorpusPlan.build(sentences_per_emotion, test_fraction, load_sentences())
@@ -194,7 +208,7 @@ def record_corpus(
     ]
     for clip_id, emotion, text, split in plan.sentences:
         weights = np.eye(len(EMOTIONS))[EMOTIONS.index(emotion)]
-        scripts.append((clip_id, speech_script(text, weights, fps, size, rng), split))
+        scripts.append((clip_id, speech_script(text, weights, fps, size, rng, speech), split))
     with staged_directory(out) as temporary:
         tick = progress(sum(s.n_frames for _, s, _ in scripts), len(scripts)) if progress else None
         (temporary / "clips").mkdir()
@@ -208,6 +222,7 @@ def record_corpus(
             "version": FORMAT_VERSION,
             "generator": f"synthesis {__version__} default actor",
             "seed": seed,
+            "speech": SPEECH_ENGINES[speech],
             "fps": fps,
             "size": [size, size],
             "emotions": list(EMOTIONS),

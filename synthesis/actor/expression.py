@@ -13,6 +13,7 @@ import numpy as np
 
 from synthesis import EMOTIONS
 from synthesis.frontend.espeak import Prosody
+from synthesis.frontend.htsvoice import HtsStyle
 
 ACTIONS = (
     "brow_inner_raise",
@@ -120,6 +121,32 @@ PROSODY = {
 }
 
 
+@dataclass(frozen=True)
+class Delivery:
+    """How the actor speaks in an emotion with festival's HMM voice.
+
+    speed: a factor on the voice's own speaking rate; voice: F0 level (semitones) and range
+    (factor) and spectral tilt, applied to the voice's model (``HtsStyle``); energy: gain in dB.
+    """
+
+    speed: float
+    voice: HtsStyle
+    energy: float
+
+
+# Directions from the vocal-emotion literature (Banse and Scherer 1996; Scherer 2003): anger and
+# joy raise F0 level, range and energy and speed up, anger with a tense, bright voice; fear raises
+# F0 and speeds up; sadness lowers and flattens F0, slows and softens; tenderness is slow and soft.
+DELIVERY = {
+    "neutral": Delivery(1.0, HtsStyle(), 0.0),
+    "tender": Delivery(0.87, HtsStyle(f0_shift=-0.5, f0_range=0.75, tilt=0.12), -4.0),
+    "angry": Delivery(1.1, HtsStyle(f0_shift=1.5, f0_range=1.7, tilt=-0.15), 5.0),
+    "afraid": Delivery(1.18, HtsStyle(f0_shift=4.0, f0_range=1.25, tilt=0.0), -1.0),
+    "happy": Delivery(1.07, HtsStyle(f0_shift=3.0, f0_range=1.6, tilt=-0.05), 2.0),
+    "sad": Delivery(0.8, HtsStyle(f0_shift=-2.0, f0_range=0.45, tilt=0.15), -5.0),
+}
+
+
 def emotion_vector(weights: dict[str, float]) -> np.ndarray:
     """Weights by name as an ndarray of shape (6,) in ``EMOTIONS`` order.
 
@@ -207,3 +234,23 @@ def prosody_for(weights: np.ndarray) -> Prosody:
         value = getattr(neutral, field) + strength * (mixed - getattr(neutral, field))
         values[field] = int(round(np.clip(value, low, high)))
     return Prosody(**values)
+
+
+def delivery_for(weights: np.ndarray) -> Delivery:
+    """The actor's delivery interpolated (and extrapolated) from the emotions' settings, as
+    ``prosody_for`` does for espeak-ng; rate by its logarithm, so that halves and doubles mix evenly."""
+    share = _normalised(weights)
+    strength = float(weights.sum()) if weights.sum() > 0 else 1.0
+    neutral = DELIVERY["neutral"]
+
+    def blend(value, low, high):
+        mixed = sum(share[i] * value(DELIVERY[e]) for i, e in enumerate(EMOTIONS))
+        return float(np.clip(value(neutral) + strength * (mixed - value(neutral)), low, high))
+
+    speed = float(np.exp(blend(lambda d: np.log(d.speed), np.log(0.5), np.log(2.0))))
+    voice = HtsStyle(
+        f0_shift=blend(lambda d: d.voice.f0_shift, -12, 12),
+        f0_range=blend(lambda d: d.voice.f0_range, 0, 3),
+        tilt=blend(lambda d: d.voice.tilt, -1, 1),
+    )
+    return Delivery(speed, voice, blend(lambda d: d.energy, -20, 20))

@@ -9,9 +9,9 @@ import numpy as np
 
 from synthesis import EMOTIONS
 from synthesis.actor.articulation import viseme_curves
-from synthesis.actor.expression import articulation_gain, motion_style, prosody_for
+from synthesis.actor.expression import articulation_gain, motion_style
 from synthesis.actor.motion import blink_curve, blink_shape, head_motion
-from synthesis.frontend.espeak import speak
+from synthesis.actor.speech import actor_speech
 
 LEAD_IN = 0.2  # seconds of closed-mouth silence before speech starts
 
@@ -89,14 +89,22 @@ def blink_script(fps: float, duration: float = 6.0) -> ClipScript:
     return ClipScript("blink", "neutral", "", fps, **parts)
 
 
-def speech_script(text: str, weights: np.ndarray, fps: float, size: int, rng: np.random.Generator) -> ClipScript:
+def speech_script(
+    text: str,
+    weights: np.ndarray,
+    fps: float,
+    size: int,
+    rng: np.random.Generator,
+    speech_engine: str = "festival",
+) -> ClipScript:
     """A spoken sentence in the expression ``weights`` (ndarray of shape (6,)).
 
-    The phone timings of espeak-ng's speech drive the articulation, so lips and audio agree; the
-    audio is padded with silence to a whole number of frames.
+    The phone timings of the synthesizer's speech (festival's, or espeak-ng's with
+    ``speech_engine="espeak"``) drive the articulation, so lips and audio agree; the audio is
+    padded with silence to a whole number of frames.
     """
     weights = np.asarray(weights, float)
-    speech = speak(text, prosody=prosody_for(weights))
+    speech = actor_speech(text, weights, speech_engine)
     rate = speech.sample_rate
     lead = int(round(LEAD_IN * rate))
     body = np.concatenate([np.zeros(lead, np.int16), speech.audio])

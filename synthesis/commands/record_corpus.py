@@ -27,6 +27,13 @@ def add_parser(subparsers, name: str) -> None:
         default=0.2,
         help="share of each emotion's sentences held out for testing (default 0.2)",
     )
+    parser.add_argument(
+        "--speech",
+        choices=("festival", "espeak"),
+        default="festival",
+        help="the actor's voice: festival's HMM voice cmu_us_slt_arctic_hts (default; Debian's "
+        "festival and festvox-us-slt-hts) or espeak-ng's formant synthesis",
+    )
     parser.add_argument("--preview", action="store_true", help="also write OUT/preview.png, a contact sheet")
     parser.set_defaults(run=run)
 
@@ -43,6 +50,7 @@ def run(args: argparse.Namespace) -> int:
         test_fraction=args.test_fraction,
         progress=frame_bar("recording"),
         preview=args.preview,
+        speech=args.speech,
     )
     n_frames = sum(c["frames"] for c in corpus["clips"])
     print(f"wrote {args.out}: {len(corpus['clips'])} clips, {n_frames} frames at {corpus['fps']:g} fps")

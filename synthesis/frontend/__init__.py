@@ -1,4 +1,5 @@
-"""Text front-end: normalisation, speech audio and timed phones from espeak-ng, full contexts."""
+"""Text front-end: normalisation, speech audio and timed phones (festival's HMM voice for the default
+actor, espeak-ng otherwise), full contexts."""
 
 from synthesis.frontend.analysis import Utterance, analyse
 from synthesis.frontend.espeak import Phone, Prosody, SpeechResult, speak

@@ -1,12 +1,14 @@
-"""Text to an utterance: normalised sentences, espeak-ng speech and phones, full contexts."""
+"""Text to an utterance: normalised sentences, speech and timed phones, full contexts."""
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 
-from synthesis.frontend.espeak import Prosody, speak
+from synthesis.frontend.espeak import Prosody, SpeechResult
+from synthesis.frontend.espeak import speak as speak_espeak
 from synthesis.frontend.labels import Context, TimedPhone, contexts
 from synthesis.frontend.normalise import normalise
 
@@ -44,12 +46,20 @@ class Utterance:
         return [c.label(p.start, p.end) for p, c in zip(self.phones, self.contexts, strict=True)]
 
 
-def analyse(text: str, prosody: Prosody | None = None, lead_in: float = 0.0) -> Utterance:
-    """Normalise ``text``, speak each sentence with espeak-ng, and give every phone its context.
+def analyse(
+    text: str,
+    prosody: Prosody | None = None,
+    lead_in: float = 0.0,
+    speak: Callable[[str], SpeechResult] | None = None,
+) -> Utterance:
+    """Normalise ``text``, speak each sentence, and give every phone its context.
 
-    ``lead_in`` seconds of silence start the audio (the default actor closes its mouth before
-    speaking). Raises ``UsageError`` for empty or unpronounceable text.
+    Sentences are spoken by ``speak(sentence)`` when given (festival's voice for the default
+    actor: ``synthesis.actor.speech``), else by espeak-ng with ``prosody``. ``lead_in`` seconds of
+    silence start the audio (the default actor closes its mouth before speaking). Raises
+    ``UsageError`` for empty or unpronounceable text.
     """
+    speak_sentence = speak or (lambda sentence: speak_espeak(sentence, prosody=prosody))
     sentences = normalise(text)
     pieces, phones = [], []
     rate = None
@@ -61,7 +71,7 @@ def analyse(text: str, prosody: Prosody | None = None, lead_in: float = 0.0) -> 
         phones.append(TimedPhone("_", 0.0, lead_in, -1))
         offset = lead_in
     for index, sentence in enumerate(sentences):
-        speech = speak(sentence, prosody=prosody)
+        speech = speak_sentence(sentence)
         rate = speech.sample_rate
         if index > 0:
             gap = np.zeros(int(round(SENTENCE_GAP * rate)), np.int16)

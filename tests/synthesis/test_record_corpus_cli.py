@@ -79,3 +79,11 @@ def test_parent_that_is_a_file_is_a_clear_error(tmp_path):
     result = run(blocker / "out", "--sentences-per-emotion", 1)
     assert_usage_error(result, "file.txt")
     assert blocker.read_text() == "not a directory"
+
+
+def test_without_festival_the_command_says_how_to_install_it(tmp_path):
+    """A machine without Debian's festival: one line with the apt-get command and the way round it,
+    and nothing written."""
+    result = run_cli("record-corpus", tmp_path / "out", "--sentences-per-emotion", 1, env={"PATH": str(tmp_path)})
+    assert_usage_error(result, "apt-get install festival festvox-us-slt-hts")
+    assert list(tmp_path.iterdir()) == []

@@ -20,6 +20,19 @@ def test_voice_files_load_and_describe_the_training(small_voice):
     assert {"voice.json", "aam.npz", "cat.npz"} <= {p.name for p in small_voice.iterdir()}
 
 
+def test_a_voice_speaks_with_the_voice_its_corpus_was_recorded_with(small_corpus, small_voice):
+    """The default actor's corpus is festival's speech, so say's audio is the actor's own delivery
+    of the sentence: the same samples as the recording of a training sentence in that emotion."""
+    root, corpus = small_corpus
+    assert corpus["speech"] == "festival cmu_us_slt_arctic_hts"
+    assert load_voice(small_voice).info["speech"] == "festival"
+    clip = next(c for c in corpus["clips"] if c["kind"] == "speech" and c["emotion"] == "sad")
+    recorded, rate = read_wav(root / clip["audio"])
+    result = Synthesizer(small_voice).synthesize(clip["text"], {"sad": 1.0})
+    assert result.sample_rate == rate and result.n_frames == clip["frames"]
+    np.testing.assert_array_equal(result.audio, recorded)
+
+
 def test_damaged_voices_are_refused(small_voice, tmp_path):
     broken = tmp_path / "broken"
     broken.mkdir()

@@ -1,0 +1,271 @@
+"""Festival with its HMM voice ``cmu_us_slt_arctic_hts``: US English speech and its segment times.
+
+Festival is the text front-end and synthesizer of HTS's own English recipes, and this voice (a US
+English female speaker, Debian's ``festvox-us-slt-hts``) is far easier to follow than espeak-ng's
+formant synthesis: pocketsphinx's word error rate on the default corpus fell from 86% to the
+figure in docs/corpus-format.md when the actor's recordings moved to it.
+
+One festival process stays resident (``festival --pipe``) and synthesises every utterance that
+the process asks for, so the interpreter and the voice load once. Each request writes the wave to
+a private temporary file and prints the segments on standard output, then a sentinel line; the
+segment times are the HMM engine's own state durations, so phones and audio agree to the sample.
+
+Festival's phones (the CMU/radio set) are mapped onto the project's inventory, espeak-ng's
+mnemonics (``synthesis.frontend.phones``), with a primary-stress mark on the nucleus of each
+stressed syllable, as espeak-ng writes it; the rest of the pipeline does not know which engine
+spoke.
+"""
+
+from __future__ import annotations
+
+import atexit
+import shutil
+import subprocess
+import tempfile
+import threading
+import wave
+from pathlib import Path
+
+import numpy as np
+from scipy.signal import resample_poly
+
+from synthesis.errors import UsageError
+from synthesis.frontend.espeak import Phone, SpeechResult
+from synthesis.frontend.htsvoice import HtsStyle, HtsVoice
+
+VOICE = "cmu_us_slt_arctic_hts"
+VOICE_DIR = Path("/usr/share/festival/voices/us") / VOICE
+VOICE_FILE = VOICE_DIR / "hts" / f"{VOICE}.htsvoice"
+SAMPLE_RATE = 22050  # what the rest of the pipeline (and espeak-ng) uses
+INSTALL_HINT = "install Debian's festival and its HMM voice: apt-get install festival festvox-us-slt-hts"
+SENTINEL = "VTTS-DONE"
+
+# Festival's US English phones -> espeak-ng mnemonics of the project's inventory.
+PHONE_MAP = {
+    "pau": "_",
+    "aa": "A:",
+    "ae": "a",
+    "ah": "V",
+    "ao": "O:",
+    "aw": "aU",
+    "ax": "@",
+    "axr": "3",
+    "ay": "aI",
+    "b": "b",
+    "ch": "tS",
+    "d": "d",
+    "dh": "D",
+    "eh": "E",
+    "el": "@L",
+    "em": "m",
+    "en": "n",
+    "er": "3:",
+    "ey": "eI",
+    "f": "f",
+    "g": "g",
+    "hh": "h",
+    "ih": "I",
+    "iy": "i:",
+    "jh": "dZ",
+    "k": "k",
+    "l": "l",
+    "m": "m",
+    "n": "n",
+    "ng": "N",
+    "ow": "oU",
+    "oy": "OI",
+    "p": "p",
+    "r": "r",
+    "s": "s",
+    "sh": "S",
+    "t": "t",
+    "th": "T",
+    "uh": "U",
+    "uw": "u:",
+    "v": "v",
+    "w": "w",
+    "y": "j",
+    "z": "z",
+    "zh": "Z",
+}
+VOWELS = {"aa", "ae", "ah", "ao", "aw", "ax", "axr", "ay", "eh", "el", "er", "ey", "ih", "iy", "ow", "oy", "uh", "uw"}
+
+# Prints one line per segment: name, end time, syllable stress, position in syllable, syllable's
+# position in word (a segment starts a word when both positions are 0). The module keeps the
+# loaded model until ``current-voice`` changes name, so each restyled voice file has a name of
+# its own; the first of each option in hts_engine_params wins, so ours go in front.
+_DEFINITIONS = f"""
+(voice_{VOICE})
+(define (vtts_speak text speed voicefile voicename wavefile)
+  (set! hts_engine_params
+    (cons (list "-m" voicefile) (cons (list "-r" speed) {VOICE}::hts_engine_params)))
+  (set! current-voice voicename)
+  (set! utt (SynthText text))
+  (utt.save.wave utt wavefile 'riff)
+  (mapcar
+    (lambda (s)
+      (format t "SEG %s %f %s %s %s\\n" (item.name s) (item.feat s "end")
+        (item.feat s "R:SylStructure.parent.stress") (item.feat s "pos_in_syl")
+        (item.feat s "R:SylStructure.parent.R:Syllable.pos_in_word")))
+    (utt.relation.items utt 'Segment))
+  t)
+(format t "{SENTINEL}\\n")
+"""
+
+
+def available() -> bool:
+    """Whether festival and the voice are installed."""
+    return shutil.which("festival") is not None and VOICE_DIR.is_dir()
+
+
+class _Festival:
+    """The resident festival process."""
+
+    def __init__(self):
+        if not available():
+            raise UsageError(f"festival's voice {VOICE} is not installed: {INSTALL_HINT}")
+        self.scratch = Path(tempfile.mkdtemp(prefix="vtts-festival-"))
+        # Festival's standard output is a block-buffered pipe here; line buffering (coreutils'
+        # stdbuf) lets each sentinel through as soon as it is printed.
+        command = ["festival", "--pipe"]
+        if shutil.which("stdbuf"):
+            command = ["stdbuf", "-oL", *command]
+        self.process = subprocess.Popen(
+            command,
+            stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.DEVNULL,
+            text=True,
+            bufsize=1,
+        )
+        self._send(_DEFINITIONS)
+        self.voice = HtsVoice.load(VOICE_FILE)
+        self.styles: dict[HtsStyle, tuple[Path, str]] = {}
+
+    def styled_voice(self, style: HtsStyle) -> tuple[Path, str]:
+        """The voice file and voice name for ``style``, written on first use."""
+        style = style.rounded()
+        if style == HtsStyle():
+            return VOICE_FILE, VOICE
+        if style not in self.styles:
+            path = self.scratch / f"{style.key}.htsvoice"
+            path.write_bytes(self.voice.restyled(style))
+            self.styles[style] = (path, f"vtts_{style.key}")
+        return self.styles[style]
+
+    def _send(self, commands: str) -> list[str]:
+        """Write Scheme commands ending in the sentinel's print and return the lines before it."""
+        assert self.process.stdin and self.process.stdout
+        self.process.stdin.write(commands)
+        self.process.stdin.flush()
+        lines = []
+        for line in self.process.stdout:
+            if line.strip() == SENTINEL:
+                return lines
+            lines.append(line)
+        raise RuntimeError("festival ended unexpectedly (its process closed its output)")
+
+    def synthesise(self, text: str, speed: float, style: HtsStyle) -> tuple[np.ndarray, int, list[list[str]]]:
+        wavefile = self.scratch / "utterance.wav"
+        wavefile.unlink(missing_ok=True)
+        voicefile, name = self.styled_voice(style)
+        command = (
+            f'(vtts_speak "{_scheme_string(text)}" {speed:.4f} "{voicefile}" \'{name} "{wavefile}")\n'
+            f'(format t "{SENTINEL}\\n")\n'
+        )
+        lines = self._send(command)
+        if not wavefile.exists():
+            raise RuntimeError(f"festival did not synthesise {text[:40]!r}")
+        with wave.open(str(wavefile)) as handle:
+            rate = handle.getframerate()
+            audio = np.frombuffer(handle.readframes(handle.getnframes()), np.int16)
+        return audio, rate, [line.split()[1:] for line in lines if line.startswith("SEG ")]
+
+    def close(self):
+        if self.process.poll() is None:
+            self.process.stdin.close()
+            try:
+                self.process.wait(timeout=5)
+            except subprocess.TimeoutExpired:
+                self.process.kill()
+        shutil.rmtree(self.scratch, ignore_errors=True)
+
+
+def _scheme_string(text: str) -> str:
+    """``text`` inside a Scheme string literal: one line, backslashes and quotes escaped."""
+    return " ".join(text.split()).replace("\\", "\\\\").replace('"', '\\"')
+
+
+_festival: _Festival | None = None
+_lock = threading.Lock()
+
+
+def _close():
+    if _festival is not None:
+        _festival.close()
+
+
+atexit.register(_close)
+
+
+def speak(text: str, *, speed: float = 1.0, style: HtsStyle | None = None) -> SpeechResult:
+    """Synthesise ``text`` with festival's HMM voice.
+
+    Parameters
+    ----------
+    text : str
+        English text; must contain something pronounceable.
+    speed : float
+        Speaking rate relative to the voice's own (0.5-2; the HMM engine scales its state durations).
+    style : HtsStyle, optional
+        F0 level and range and spectral tilt, applied to the voice's model (``htsvoice``).
+
+    Returns
+    -------
+    SpeechResult
+        16-bit mono audio at 22050 Hz and the phones covering it, named as espeak-ng names them.
+    """
+    global _festival
+    if not text or not text.strip():
+        raise UsageError("the text is empty: give a sentence to speak")
+    if not 0.5 <= speed <= 2:  # NaN fails this too
+        raise ValueError(f"speed={speed} must be within [0.5, 2]")
+    with _lock:
+        if _festival is None or _festival.process.poll() is not None:
+            _festival = _Festival()
+        audio, rate, segments = _festival.synthesise(text, speed, style or HtsStyle())
+    audio = resample_poly(audio.astype(np.float64), SAMPLE_RATE, rate)
+    audio = np.clip(np.round(audio), -32768, 32767).astype(np.int16)
+    phones = _phones(segments, len(audio))
+    if not any(p.name != "_" for p in phones):
+        raise UsageError(f"nothing in {text[:40]!r} can be pronounced: give words, not only symbols")
+    return SpeechResult(audio, SAMPLE_RATE, phones)
+
+
+def _phones(segments: list[list[str]], n_samples: int) -> list[Phone]:
+    """Contiguous phones in samples from festival's (name, end, stress, pos_in_syl, syl_in_word) rows."""
+    phones: list[Phone] = []
+    start, word = 0, -1
+    for name, end, stress, pos_in_syllable, syllable_in_word in segments:
+        stop = min(int(round(float(end) * SAMPLE_RATE)), n_samples)
+        mapped = PHONE_MAP.get(name, name)
+        if name == "pau":
+            mapped = "_"
+        else:
+            if pos_in_syllable == "0" and syllable_in_word == "0":
+                word += 1
+            if name in VOWELS and stress == "1":
+                mapped = "'" + mapped
+        if stop > start:
+            if phones and mapped == "_" and phones[-1].name == "_":
+                stop_phone = phones.pop()
+                start = stop_phone.start
+            phones.append(Phone(mapped, start, stop, max(word, 0) if mapped != "_" else word))
+            start = stop
+    if start < n_samples:
+        if phones and phones[-1].name == "_":
+            last = phones.pop()
+            phones.append(Phone("_", last.start, n_samples, last.word_index))
+        else:
+            phones.append(Phone("_", start, n_samples, word))
+    return phones

@@ -1,0 +1,98 @@
+"""festival's HMM voice as the actor's voice: phones that cover the audio and match it, the
+project's phone names, speaking rate and model-level F0 styles measured by an independent pitch
+tracker (WORLD's DIO, not festival), and refusals."""
+
+import numpy as np
+import pytest
+
+from synthesis.errors import UsageError
+from synthesis.frontend import festival
+from synthesis.frontend.htsvoice import HtsStyle
+from synthesis.frontend.phones import DIPHTHONGS, PHONE_CLASS, normalise_phone
+
+pytestmark = pytest.mark.skipif(not festival.available(), reason=festival.INSTALL_HINT)
+
+
+def semitones(speech) -> np.ndarray:
+    """log-F0 of the voiced frames in semitones, by WORLD's DIO + StoneMask."""
+    import pyworld
+
+    x = speech.audio.astype(np.float64)
+    f0, times = pyworld.dio(x, speech.sample_rate, f0_floor=70, f0_ceil=500)
+    f0 = pyworld.stonemask(x, f0, times, speech.sample_rate)
+    return 12 * np.log2(f0[f0 > 0])
+
+
+def test_phones_are_contiguous_cover_the_audio_and_use_the_project_inventory():
+    result = festival.speak("The boat was moored by the old stone bridge.")
+    assert result.sample_rate == 22050 and result.audio.dtype == np.int16
+    assert result.phones[0].start == 0 and result.phones[-1].end == len(result.audio)
+    for before, after in zip(result.phones, result.phones[1:], strict=False):
+        assert before.end == after.start and after.end > after.start
+    for phone in result.phones:
+        base = normalise_phone(phone.name)
+        assert base in PHONE_CLASS or base in DIPHTHONGS, phone.name
+    names = [normalise_phone(p.name) for p in result.phones]
+    assert names.count("b") == 3 and "m" in names  # boat, by, bridge; moored and names[0] == names[-1] == "pau"
+    # nine words, numbered in order; "boat" carries primary stress on its vowel
+    words = [p.word_index for p in result.phones if p.name != "_"]
+    assert words == sorted(words) and sorted(set(words)) == list(range(9))
+    assert "'oU" in [p.name for p in result.phones if p.word_index == 1]
+
+
+def test_segment_times_match_the_waveform():
+    """Pauses are near silent and the vowel after /f/ is far louder than it: the HMM engine's state
+    durations are the times in the audio."""
+    result = festival.speak("Five brave violinists.")
+
+    def rms(phone):
+        return np.sqrt(np.mean(result.audio[phone.start : phone.end].astype(float) ** 2))
+
+    fricative, vowel = result.phones[1], result.phones[2]
+    assert (fricative.name, vowel.name) == ("f", "'aI")
+    assert rms(vowel) > 3 * rms(fricative)
+    speech = [rms(p) for p in result.phones if p.name != "_"]
+    assert rms(result.phones[0]) < 0.05 * np.mean(speech)
+
+
+def test_speed_scales_the_duration():
+    normal = festival.speak("Please put the empty bottles back in the basket.")
+    slow = festival.speak("Please put the empty bottles back in the basket.", speed=0.8)
+    assert slow.duration / normal.duration == pytest.approx(1 / 0.8, rel=0.1)
+
+
+def spread(values: np.ndarray) -> float:
+    """10th to 90th percentile: a pitch range that a few octave errors of the tracker do not move."""
+    return float(np.subtract(*np.percentile(values, [90, 10])))
+
+
+def test_model_styles_move_f0_as_asked():
+    text = "The view from the valley was wide and very lovely."
+    plain = semitones(festival.speak(text))
+    raised = semitones(festival.speak(text, style=HtsStyle(f0_shift=4.0)))
+    narrow = semitones(festival.speak(text, style=HtsStyle(f0_range=0.5)))
+    wide = semitones(festival.speak(text, style=HtsStyle(f0_range=1.5)))
+    assert np.median(raised) - np.median(plain) == pytest.approx(4.0, abs=0.5)
+    assert spread(narrow) / spread(plain) == pytest.approx(0.5, abs=0.12)
+    assert spread(wide) / spread(plain) == pytest.approx(1.5, abs=0.15)
+    # and back to the voice's own model afterwards: the resident process switches voices
+    assert np.median(semitones(festival.speak(text))) == pytest.approx(np.median(plain), abs=0.05)
+
+
+def test_quotes_and_backslashes_reach_festival_as_text():
+    result = festival.speak('He said "no" \\ twice.')
+    assert len({p.word_index for p in result.phones if p.name != "_"}) >= 3
+
+
+def test_refusals():
+    with pytest.raises(UsageError, match="empty"):
+        festival.speak("   ")
+    with pytest.raises(ValueError, match="speed"):
+        festival.speak("Hello.", speed=3.0)
+
+
+def test_missing_voice_is_refused_with_the_install_command(monkeypatch, tmp_path):
+    monkeypatch.setattr(festival, "VOICE_DIR", tmp_path / "absent")
+    monkeypatch.setattr(festival, "_festival", None)
+    with pytest.raises(UsageError, match="apt-get install festival festvox-us-slt-hts"):
+        festival.speak("Hello.")
