@@ -1,6 +1,7 @@
 """How long the default actor takes to record a corpus, on one core.
 
     .venv/bin/python benchmarks/record_corpus.py [--sentences-per-emotion 10] [--size 256] [--fps 25]
+                                                 [--speech festival|espeak]
 
 Runs ``python -m synthesis record-corpus`` under ``taskset -c 0`` (the encoder child inherits the
 affinity, so everything shares one core) into a temporary directory, and prints the wall time,
@@ -29,6 +30,7 @@ def main() -> None:
     parser.add_argument("--sentences-per-emotion", type=int, default=10)
     parser.add_argument("--size", type=int, default=256)
     parser.add_argument("--fps", type=float, default=25)
+    parser.add_argument("--speech", choices=("festival", "espeak"), default="festival")
     parser.add_argument("--repeats", type=int, default=2)
     args = parser.parse_args()
     pin = one_core_prefix()
@@ -49,6 +51,8 @@ def main() -> None:
                 str(args.size),
                 "--fps",
                 str(args.fps),
+                "--speech",
+                args.speech,
             ]
             start = time.perf_counter()
             subprocess.run(command, cwd=ROOT, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)

@@ -10,6 +10,26 @@ from synthesis.progress import Progress
 
 VAR_DIR = Path(os.environ.get("VTTS_VAR_DIR", Path(__file__).resolve().parents[1] / "var"))
 DEFAULT_SENTENCES_PER_EMOTION = 10
+
+
+def sentences_per_emotion() -> int:
+    """The default corpus's size: ``VTTS_DEFAULT_SENTENCES_PER_EMOTION`` (2-100) or 10.
+
+    A smaller corpus records and trains faster (a first ``say`` on a slow machine, the test
+    suite) and gives a weaker voice; an unusable value is refused rather than guessed at.
+    """
+    from synthesis.errors import UsageError
+
+    value = os.environ.get("VTTS_DEFAULT_SENTENCES_PER_EMOTION", "").strip()
+    if not value:
+        return DEFAULT_SENTENCES_PER_EMOTION
+    if not value.isdigit() or not 2 <= int(value) <= 100:
+        raise UsageError(
+            f"VTTS_DEFAULT_SENTENCES_PER_EMOTION={value!r} must be a whole number from 2 to 100 (or unset for 10)"
+        )
+    return int(value)
+
+
 DEFAULT_AAM_KIND = "full"
 
 
@@ -50,7 +70,7 @@ def ensure_default_voice(
     corpus_dir = default_corpus_dir()
     if not (corpus_dir / "corpus.json").is_file():
         corpus_dir.parent.mkdir(parents=True, exist_ok=True)
-        record_corpus(corpus_dir, sentences_per_emotion=DEFAULT_SENTENCES_PER_EMOTION, progress=recording, preview=True)
+        record_corpus(corpus_dir, sentences_per_emotion=sentences_per_emotion(), progress=recording, preview=True)
     model_path = VAR_DIR / "models" / f"default-{kind}.npz"
     if not model_path.is_file():
         model_path.parent.mkdir(parents=True, exist_ok=True)

@@ -11,6 +11,7 @@ import numpy as np
 
 from synthesis.actor.expression import mixed_actions
 from synthesis.actor.face3d import HeadModel
+from synthesis.actor.folds import SmileFolds
 from synthesis.actor.identity import Identity, load_identity
 from synthesis.actor.rig import FaceRig
 from synthesis.geometry import PiecewiseAffineWarp
@@ -54,6 +55,7 @@ class ActorRenderer:
         self.texture = self.identity.texture.astype(np.float32)
         self._teeth_layers = self._teeth_sprites()
         self.texture = self._texture_without_teeth()
+        self.folds = SmileFolds(self.identity, self.texture, self.rig.unit)
         photo_anchor_depth = self.head.depth_at(self.rig.teeth_rest)
         self._teeth_depth = photo_anchor_depth
 
@@ -68,6 +70,13 @@ class ActorRenderer:
         mask = np.zeros((self.size, self.size), np.uint8)
         cv2.fillPoly(mask, [np.round(inner * 16).astype(np.int32)], 255, cv2.LINE_8, shift=4)
         mask = cv2.dilate(mask, np.ones((3, 3), np.uint8))
+        # The smile's deep commissures, dark beyond the inner corners, would show as dots at the
+        # corners of the relaxed (not smiling) rest mouth.
+        outer = ident.points[ident.group("lips_outer")]
+        thickness = max(int(round(2 * self.rig.unit)), 1)
+        for inner_corner, outer_corner in ((inner[0], outer[0]), (inner[6], outer[8])):
+            ends = [tuple(int(v) for v in np.round(p * 16)) for p in (inner_corner, outer_corner)]
+            cv2.line(mask, ends[0], ends[1], 255, thickness, cv2.LINE_8, 4)
         filled = cv2.inpaint(ident.texture, mask, 3, cv2.INPAINT_TELEA)
         return filled.astype(np.float32)
 
@@ -138,7 +147,8 @@ class ActorRenderer:
         vertices, teeth, face_frame = self.controls_to_shape(controls)
         angles = tuple(controls.pose[:3])
         shading = self.head.shading(angles)
-        source = np.dstack([self.texture, shading])
+        texture = self.folds.texture(mixed_actions(controls.emotion))
+        source = np.dstack([texture, shading])
         map_x, map_y, _ = self.warp.maps(self.identity.vertices, vertices)
         warped = cv2.remap(source, map_x, map_y, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
         face = warped[..., :3] * warped[..., 3:4]

@@ -1,12 +1,23 @@
 """The face rig: articulation, facial actions and blinks as displacements of the mesh vertices.
 
-Linear controls (jaw, rounding, spreading, the facial actions of ``expression.ACTIONS``) each
-own a displacement field over the vertices. Lip closure, the labiodental lip tuck and blinks are
-constraints between paired contour points (upper and lower lip, upper and lower lid) and are
-applied after the linear part, which also keeps the lips from crossing.
+Controls (jaw, rounding, spreading, the facial actions of ``expression.ACTIONS``) each own a
+displacement field over the vertices, and they combine as a real face's do, not linearly:
 
-The rest shape has the mouth closed: the photograph smiles with parted lips, so its inner lip
-contours are brought together and the jaw closed by the same amount.
+- the jaw rotates about its hinge, so the chin travels on an arc: its drop grows as the sine of
+  the opening angle, and as the chin swings back the jaw line narrows and the chin rises again
+  by the arc's versine (a second field, so an opening mouth is a curve in shape space);
+- a smile flattens the rounding of /u w/ (the corners are pulled out as the lips push forward);
+- lip closure rolls the lips in (their red margins thin as they press) and anger presses them
+  harder on a closure;
+- the face is slightly asymmetric: its left mouth corner and outer brow pull more than the right.
+
+Lip closure, the labiodental lip tuck and blinks are constraints between paired contour points
+(upper and lower lip, upper and lower lid) and are applied after the fields, which also keeps
+the lips from crossing.
+
+The rest shape has the mouth closed and does not smile: the photograph smiles with parted lips, so
+its inner lip contours are brought together, the jaw closed by the same amount, and the mouth
+corners brought down to the line where the lips meet.
 """
 
 from __future__ import annotations
@@ -18,6 +29,24 @@ from synthesis.actor.expression import ACTIONS
 from synthesis.actor.identity import Identity
 
 JAW_RANGE = 14.0  # face units of chin travel at jaw = 1
+REST_CORNER_DROP = 0.3  # face units the relaxed mouth's corners sit below the line where the lips meet
+JAW_ANGLE = 0.45  # radians of jaw rotation at jaw = 1 (about 26 degrees, a wide-open vowel)
+ASYMMETRY = 0.12  # the left side's corner pull and outer brow raise are 1 + this, the right's 1 - this
+
+
+SMILE_CORNER_UP = 4.6  # the happy face's corner pull: a full smile
+
+
+def jaw_arc(jaw: float) -> tuple[float, float]:
+    """The chin's drop (sine) and rise (versine) for a jaw opening, both 1 at jaw = 1.
+
+    A closing jaw (negative opening, as an expression may ask) is linear: the hinge's arc only
+    matters for opening.
+    """
+    if jaw <= 0:
+        return float(jaw), 0.0
+    angle = jaw * JAW_ANGLE
+    return float(np.sin(angle) / np.sin(JAW_ANGLE)), float((1 - np.cos(angle)) / (1 - np.cos(JAW_ANGLE)))
 
 
 class FaceRig:
@@ -63,6 +92,20 @@ class FaceRig:
         self.rest, closed_by = self._closed_rest(photo)
         self.teeth_rest[1, 1] -= closed_by
         self.fields = np.stack([self._field(name) for name in self.linear_controls])
+        self.jaw_arc = self._jaw_arc_field()
+
+    def _jaw_arc_field(self) -> np.ndarray:
+        """Displacement at the jaw's full versine (1 - cos of the opening angle, normalised to 1 at
+        jaw = 1): the jaw line comes in as the chin swings back, the chin and lower lip rise."""
+        u, rest = self.unit, self.rest
+        weight = self._chin_weight()
+        centre_x = rest[self.corners, 0].mean()
+        field = np.zeros_like(rest)
+        field[:, 0] = -(rest[:, 0] - centre_x) * 0.06 * weight
+        field[:, 1] = -2.0 * u * weight
+        field[self.lower_inner, 1] = -1.2 * u
+        field[self.lower_outer, 1] = -1.6 * u
+        return field
 
     linear_controls = ("jaw", "round", "spread", *tuple(a for a in ACTIONS if a != "jaw"))
 
@@ -86,11 +129,23 @@ class FaceRig:
         closed_by = 0.6 * float(gaps.mean())
         rest[self.lower_outer, 1] -= 0.9 * closed_by
         rest[:, 1] -= 0.8 * closed_by * self._chin_weight()
-        # A milder smile than the photograph's: corners in and down.
+        # No smile at rest: the corners come in and down to just below the line where the lips
+        # meet (a relaxed mouth's corners sit on it), the lips beside them and the lower cheeks
+        # follow part of the way; each emotion's mouth is then its own (the texture's smile folds
+        # are taken out by ``folds.SmileFolds``).
         centre_x = rest[self.corners, 0].mean()
         rest[self.corners, 0] -= np.sign(rest[self.corners, 0] - centre_x) * 1.5 * u
-        rest[self.corners, 1] += 1.4 * u
+        meeting = 0.5 * (rest[self.li[3], 1] + rest[self.li[9], 1])
+        drop = meeting + REST_CORNER_DROP * u - rest[self.corners, 1]
+        rest[self.corners, 1] += drop
+        rest[self.lo[[1, 7, 9, 15]], 1] += 0.5 * drop.mean()
+        rest[self.cheeks[2:], 1] += 0.35 * drop.mean()
         return rest, closed_by
+
+    @staticmethod
+    def _left(side: np.ndarray) -> np.ndarray:
+        """+1 on the face's own left (the image's right, x above the mouth's centre), -1 on its right."""
+        return np.sign(side)
 
     def _field(self, name: str) -> np.ndarray:
         u, rest, g = self.unit, self.rest, self.identity.group
@@ -126,7 +181,7 @@ class FaceRig:
                 if name == "brow_inner_raise":
                     field[brow, 1] = -u * t
                 elif name == "brow_outer_raise":
-                    field[brow, 1] = -u * (1 - t)
+                    field[brow, 1] = -u * (1 - t) * (1 + ASYMMETRY * self._left(side[brow]))
                 elif name == "brow_lower":
                     field[brow, 1] = u * (0.7 + 0.3 * t)
                 else:
@@ -143,6 +198,7 @@ class FaceRig:
             field[corners_outer, 1] = -u
             field[self.cheeks[2:], 1] = -0.4 * u
             field[self.lo[[1, 7, 9, 15]], 1] = -0.5 * u
+            field *= (1 + ASYMMETRY * self._left(side))[:, None]
         elif name == "corner_out":
             field[corners_outer, 0] = side[corners_outer] * u
             field[self.lo[[1, 7, 9, 15]], 0] = side[self.lo[[1, 7, 9, 15]]] * 0.5 * u
@@ -188,10 +244,13 @@ class FaceRig:
             Upper and lower teeth anchors.
         """
         jaw = visemes[CONTROLS.index("jaw")] + actions[ACTIONS.index("jaw")]
+        drop, rise = jaw_arc(jaw)
+        smile = float(np.clip(actions[ACTIONS.index("corner_up")] / SMILE_CORNER_UP, 0, 1.5))
+        rounding = visemes[1] * (1 - 0.4 * min(smile, 1.0))
         coefficients = np.concatenate(
-            [[jaw, visemes[1], visemes[2]], [actions[ACTIONS.index(a)] for a in self.linear_controls[3:]]]
+            [[drop, rounding, visemes[2]], [actions[ACTIONS.index(a)] for a in self.linear_controls[3:]]]
         )
-        v = self.rest + np.tensordot(coefficients, self.fields, axes=1)
+        v = self.rest + np.tensordot(coefficients, self.fields, axes=1) + rise * self.jaw_arc
         u = self.unit
         upper, lower = self.upper_inner, self.lower_inner
         closure, tuck = float(np.clip(visemes[3], 0, 1)), float(np.clip(visemes[4], 0, 1))
@@ -199,6 +258,11 @@ class FaceRig:
             mid = 0.5 * (v[upper, 1] + v[lower, 1])
             v[upper, 1] += closure * (mid - v[upper, 1])
             v[lower, 1] += closure * (mid - v[lower, 1])
+            # Pressed lips roll in: the red margins thin, more so in anger's press.
+            press = 0.25 + 0.15 * float(np.clip(actions[ACTIONS.index("lip_press")] / 2.2, 0, 1.5))
+            upper_outer, lower_outer = self.outer_pairs[:, 0], self.outer_pairs[:, 1]
+            v[upper_outer, 1] += closure * press * (v[upper, 1].mean() - v[upper_outer, 1])
+            v[lower_outer, 1] += closure * press * (v[lower, 1].mean() - v[lower_outer, 1])
         if tuck > 0:
             # The lower lip rises to the upper teeth's edge, about 3.5 units below the upper lip.
             target = self.rest[upper, 1] + 3.5 * u
@@ -207,6 +271,10 @@ class FaceRig:
             v[self.lower_outer, 1] += 0.75 * shift.mean()
             v[upper, 1] -= 1.5 * u * tuck
         v[lower, 1] = np.maximum(v[lower, 1], v[upper, 1])
+        # A mouth corner is where the lips meet: never above the upper lip beside it nor below the
+        # lower one (a corner pulled down past a tucked lower lip would open a dark spike).
+        for corner, above, below in ((self.li[0], self.li[1], self.li[11]), (self.li[6], self.li[5], self.li[7])):
+            v[corner, 1] = np.clip(v[corner, 1], v[above, 1], v[below, 1])
         v[self.outer_pairs[:, 1], 1] = np.maximum(v[self.outer_pairs[:, 1], 1], v[self.outer_pairs[:, 0], 1] + 1.5 * u)
         if blink > 0:
             for pairs in self.lid_pairs:
@@ -215,7 +283,7 @@ class FaceRig:
                 v[pairs[:, 0], 1] = top + blink * 0.85 * gap
                 v[pairs[:, 1], 1] = bottom - blink * 0.15 * gap
         teeth = self.teeth_rest.copy()
-        teeth[1, 1] += JAW_RANGE * u * jaw
+        teeth[1, 1] += JAW_RANGE * u * drop + rise * self.jaw_arc[self.lower_inner, 1].mean()
         return v, teeth
 
     def lip_gap(self, vertices: np.ndarray) -> float:

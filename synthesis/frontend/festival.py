@@ -24,6 +24,7 @@ import subprocess
 import tempfile
 import threading
 import wave
+from collections import OrderedDict
 from pathlib import Path
 
 import numpy as np
@@ -198,6 +199,11 @@ def _scheme_string(text: str) -> str:
 
 _festival: _Festival | None = None
 _lock = threading.Lock()
+# The same sentence in the same delivery is asked for again and again (the demo gives one sentence
+# to four voices; a study's AV and audio stimuli share their speech): the HMM engine is the most
+# expensive step of ``say``, and deterministic, so recent results are kept.
+RECENT = 64
+_recent: OrderedDict[tuple, SpeechResult] = OrderedDict()
 
 
 def _close():
@@ -230,16 +236,27 @@ def speak(text: str, *, speed: float = 1.0, style: HtsStyle | None = None) -> Sp
         raise UsageError("the text is empty: give a sentence to speak")
     if not 0.5 <= speed <= 2:  # NaN fails this too
         raise ValueError(f"speed={speed} must be within [0.5, 2]")
+    style = (style or HtsStyle()).rounded()
+    key = (" ".join(text.split()), round(float(speed), 4), style)
     with _lock:
+        if key in _recent:
+            _recent.move_to_end(key)
+            return _recent[key]
         if _festival is None or _festival.process.poll() is not None:
             _festival = _Festival()
-        audio, rate, segments = _festival.synthesise(text, speed, style or HtsStyle())
+        audio, rate, segments = _festival.synthesise(text, speed, style)
     audio = resample_poly(audio.astype(np.float64), SAMPLE_RATE, rate)
     audio = np.clip(np.round(audio), -32768, 32767).astype(np.int16)
     phones = _phones(segments, len(audio))
     if not any(p.name != "_" for p in phones):
         raise UsageError(f"nothing in {text[:40]!r} can be pronounced: give words, not only symbols")
-    return SpeechResult(audio, SAMPLE_RATE, phones)
+    audio.flags.writeable = False  # shared by every caller that asks for the same speech
+    result = SpeechResult(audio, SAMPLE_RATE, phones)
+    with _lock:
+        _recent[key] = result
+        while len(_recent) > RECENT:
+            _recent.popitem(last=False)
+    return result
 
 
 def _phones(segments: list[list[str]], n_samples: int) -> list[Phone]:

@@ -151,12 +151,24 @@ def test_say_refuses_unsayable_text_and_missing_directories(small_voice, tmp_pat
 
 @pytest.mark.slow
 def test_say_builds_the_default_voice_on_first_use(tmp_path):
-    """``say`` on a fresh checkout: records the default actor, builds the AAM, trains, speaks."""
+    """``say`` on a fresh checkout: records the default actor, builds the AAM, trains, speaks.
+    (A corpus of 2 sentences per emotion instead of 10, the same path in a quarter of the time.)"""
     var = tmp_path / "var"
     out = tmp_path / "hello.mp4"
-    result = run("say", "Hello there.", "--emotion", "happy=1", "-o", out, env={"VTTS_VAR_DIR": str(var)})
+    env = {"VTTS_VAR_DIR": str(var), "VTTS_DEFAULT_SENTENCES_PER_EMOTION": "2"}
+    result = run("say", "Hello there.", "--emotion", "happy=1", "-o", out, env=env)
     assert result.returncode == 0, result.stderr[-2000:]
     assert probe(out)["audio_codec"] == "aac"
     assert (var / "voices" / "default" / "voice.json").is_file()
-    again = run("say", "Goodbye.", "-o", tmp_path / "bye.mp4", env={"VTTS_VAR_DIR": str(var)})
+    assert len(json.loads((var / "corpus" / "default" / "corpus.json").read_text())["clips"]) == 2 + 6 * 2
+    again = run("say", "Goodbye.", "-o", tmp_path / "bye.mp4", env=env)
     assert again.returncode == 0 and "training" not in again.stderr
+    bad = run(
+        "say",
+        "Hi.",
+        "-o",
+        tmp_path / "x.mp4",
+        env={"VTTS_VAR_DIR": str(tmp_path / "v2"), "VTTS_DEFAULT_SENTENCES_PER_EMOTION": "1"},
+    )
+    assert_usage_error(bad, "VTTS_DEFAULT_SENTENCES_PER_EMOTION='1'")
+    assert not (tmp_path / "x.mp4").exists()

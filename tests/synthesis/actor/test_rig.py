@@ -23,12 +23,50 @@ def test_rest_shape_has_the_mouth_closed(renderer):
     assert renderer.rig.lip_gap(renderer.rig.rest) == pytest.approx(0, abs=1e-9)
 
 
-def test_lip_gap_is_linear_in_jaw_opening(renderer):
+def test_the_jaw_opens_on_its_hinge_arc(renderer):
+    """The lower lip drops as the sine of the jaw's angle (14 units at jaw = 1, the upper lip
+    lifting 8% of that) and rises back by its versine: the gap is not linear in the opening."""
     rig = renderer.rig
-    gaps = [rig.lip_gap(rig.deform(np.array([j, 0, 0, 0, 0.0]), np.zeros(len(ACTIONS)), 0)[0]) for j in (0.2, 0.4, 0.8)]
-    # lower lip travels 14 units, upper lip lifts 8% of that
-    per_unit = 14 * rig.unit * 1.08
-    np.testing.assert_allclose(gaps, [0.2 * per_unit, 0.4 * per_unit, 0.8 * per_unit], rtol=1e-6)
+    openings = np.array([0.2, 0.4, 0.8, 1.2])
+    gaps = [rig.lip_gap(rig.deform(np.array([j, 0, 0, 0, 0.0]), np.zeros(len(ACTIONS)), 0)[0]) for j in openings]
+    angle = 0.45  # JAW_ANGLE, radians at jaw = 1
+    drop = np.sin(openings * angle) / np.sin(angle)
+    rise = (1 - np.cos(openings * angle)) / (1 - np.cos(angle))
+    expected = 14 * rig.unit * 1.08 * drop - 1.2 * rig.unit * rise
+    np.testing.assert_allclose(gaps, expected, rtol=1e-6)
+    assert gaps[2] / gaps[1] < 1.95  # twice the opening, less than twice the gap
+
+
+def test_the_jaw_line_narrows_as_the_chin_swings_back(renderer):
+    rig = renderer.rig
+    edge = renderer.identity.group("face_edge")
+    closed, _ = rig.deform(np.zeros(5), np.zeros(len(ACTIONS)), 0)
+    opened, _ = rig.deform(np.array([1.0, 0, 0, 0, 0]), np.zeros(len(ACTIONS)), 0)
+    width = lambda shape: shape[edge[11], 0] - shape[edge[5], 0]  # noqa: E731
+    assert width(opened) < width(closed)
+
+
+def test_a_smile_flattens_rounding_and_anger_presses_closed_lips(renderer):
+    rig = renderer.rig
+    happy = mixed_actions(np.eye(6)[EMOTIONS.index("happy")])
+    angry = mixed_actions(np.eye(6)[EMOTIONS.index("angry")])
+    lips = renderer.identity.group("lips_outer")
+
+    def mouth_width(visemes, actions):
+        shape, _ = rig.deform(np.array(visemes, float), actions, 0)
+        return shape[lips[8], 0] - shape[lips[0], 0]
+
+    neutral_round = mouth_width([0.2, 1, 0, 0, 0], np.zeros(len(ACTIONS))) - mouth_width(
+        np.zeros(5), np.zeros(len(ACTIONS))
+    )
+    happy_round = mouth_width([0.2, 1, 0, 0, 0], happy) - mouth_width(np.zeros(5), happy)
+    assert happy_round > 0.7 * neutral_round  # rounding narrows the smiling mouth less (less negative)
+
+    def red_margin(actions):
+        shape, _ = rig.deform(np.array([0.1, 0, 0, 1.0, 0]), actions, 0)
+        return shape[lips[12], 1] - shape[lips[4], 1]  # lower outer to upper outer, mid-mouth
+
+    assert red_margin(angry) < red_margin(np.zeros(len(ACTIONS))) - 0.3 * rig.unit
 
 
 def test_closure_overrides_the_jaw(renderer):

@@ -76,7 +76,17 @@ def test_model_styles_move_f0_as_asked():
     assert spread(narrow) / spread(plain) == pytest.approx(0.5, abs=0.12)
     assert spread(wide) / spread(plain) == pytest.approx(1.5, abs=0.15)
     # and back to the voice's own model afterwards: the resident process switches voices
+    festival._recent.clear()
     assert np.median(semitones(festival.speak(text))) == pytest.approx(np.median(plain), abs=0.05)
+
+
+def test_repeated_requests_are_served_from_memory_and_cannot_be_changed():
+    text = "Thick fog rolled over the hills before dawn."
+    first = festival.speak(text, speed=1.05)
+    assert festival.speak(text, speed=1.05) is first
+    assert festival.speak(text, speed=1.1) is not first
+    with pytest.raises(ValueError, match="read-only"):
+        first.audio[0] = 1
 
 
 def test_quotes_and_backslashes_reach_festival_as_text():
@@ -94,5 +104,6 @@ def test_refusals():
 def test_missing_voice_is_refused_with_the_install_command(monkeypatch, tmp_path):
     monkeypatch.setattr(festival, "VOICE_DIR", tmp_path / "absent")
     monkeypatch.setattr(festival, "_festival", None)
+    monkeypatch.setattr(festival, "_recent", type(festival._recent)())
     with pytest.raises(UsageError, match="apt-get install festival festvox-us-slt-hts"):
         festival.speak("Hello.")
