@@ -15,11 +15,12 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
-from synthesis.actor.expression import ACTIONS
+from synthesis.actor.expression import ACTIONS, FACIAL_ACTIONS
 from synthesis.actor.identity import Identity
 
-# The happy face's cheek raise and corner pull (expression.FACIAL_ACTIONS) give full folds.
-FULL_CHEEK_RAISE, FULL_CORNER_UP = 2.2, 4.6
+# The happy face's cheek raise and corner pull give full folds.
+FULL_CHEEK_RAISE = FACIAL_ACTIONS["happy"]["cheek_raise"]
+FULL_CORNER_UP = FACIAL_ACTIONS["happy"]["corner_up"]
 MAX_FOLDS = 1.6  # an intensity above 1 deepens them further, up to this factor
 
 

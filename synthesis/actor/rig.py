@@ -25,16 +25,15 @@ from __future__ import annotations
 import numpy as np
 
 from synthesis.actor.articulation import CONTROLS
-from synthesis.actor.expression import ACTIONS
+from synthesis.actor.expression import ACTIONS, FACIAL_ACTIONS
 from synthesis.actor.identity import Identity
 
 JAW_RANGE = 14.0  # face units of chin travel at jaw = 1
 REST_CORNER_DROP = 0.3  # face units the relaxed mouth's corners sit below the line where the lips meet
 JAW_ANGLE = 0.45  # radians of jaw rotation at jaw = 1 (about 26 degrees, a wide-open vowel)
 ASYMMETRY = 0.12  # the left side's corner pull and outer brow raise are 1 + this, the right's 1 - this
-
-
-SMILE_CORNER_UP = 4.6  # the happy face's corner pull: a full smile
+SMILE_CORNER_UP = FACIAL_ACTIONS["happy"]["corner_up"]  # the happy face's corner pull: a full smile
+ANGRY_LIP_PRESS = FACIAL_ACTIONS["angry"]["lip_press"]  # anger's press: the firmest closure
 
 
 def jaw_arc(jaw: float) -> tuple[float, float]:
@@ -259,7 +258,7 @@ class FaceRig:
             v[upper, 1] += closure * (mid - v[upper, 1])
             v[lower, 1] += closure * (mid - v[lower, 1])
             # Pressed lips roll in: the red margins thin, more so in anger's press.
-            press = 0.25 + 0.15 * float(np.clip(actions[ACTIONS.index("lip_press")] / 2.2, 0, 1.5))
+            press = 0.25 + 0.15 * float(np.clip(actions[ACTIONS.index("lip_press")] / ANGRY_LIP_PRESS, 0, 1.5))
             upper_outer, lower_outer = self.outer_pairs[:, 0], self.outer_pairs[:, 1]
             v[upper_outer, 1] += closure * press * (v[upper, 1].mean() - v[upper_outer, 1])
             v[lower_outer, 1] += closure * press * (v[lower, 1].mean() - v[lower_outer, 1])

@@ -2,8 +2,8 @@
 
 Festival is the text front-end and synthesizer of HTS's own English recipes, and this voice (a US
 English female speaker, Debian's ``festvox-us-slt-hts``) is far easier to follow than espeak-ng's
-formant synthesis: pocketsphinx's word error rate on the default corpus fell from 86% to the
-figure in docs/corpus-format.md when the actor's recordings moved to it.
+formant synthesis: pocketsphinx's word error rate on the default corpus's held-out recordings
+fell from 89.6% to 27.1% when the actor moved to it (docs/corpus-format.md).
 
 One festival process stays resident (``festival --pipe``) and synthesises every utterance that
 the process asks for, so the interpreter and the voice load once. Each request writes the wave to
@@ -19,6 +19,7 @@ spoke.
 from __future__ import annotations
 
 import atexit
+import os
 import shutil
 import subprocess
 import tempfile
@@ -139,6 +140,7 @@ class _Festival:
             text=True,
             bufsize=1,
         )
+        self.owner = os.getpid()
         self._send(_DEFINITIONS)
         self.voice = HtsVoice.load(VOICE_FILE)
         self.styles: dict[HtsStyle, tuple[Path, str]] = {}
@@ -207,7 +209,7 @@ _recent: OrderedDict[tuple, SpeechResult] = OrderedDict()
 
 
 def _close():
-    if _festival is not None:
+    if _festival is not None and _festival.owner == os.getpid():
         _festival.close()
 
 
@@ -242,7 +244,8 @@ def speak(text: str, *, speed: float = 1.0, style: HtsStyle | None = None) -> Sp
         if key in _recent:
             _recent.move_to_end(key)
             return _recent[key]
-        if _festival is None or _festival.process.poll() is not None:
+        # A forked child (a server's worker) must not share its parent's pipes to the process.
+        if _festival is None or _festival.process.poll() is not None or _festival.owner != os.getpid():
             _festival = _Festival()
         audio, rate, segments = _festival.synthesise(text, speed, style)
     audio = resample_poly(audio.astype(np.float64), SAMPLE_RATE, rate)

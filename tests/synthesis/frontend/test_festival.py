@@ -107,3 +107,31 @@ def test_missing_voice_is_refused_with_the_install_command(monkeypatch, tmp_path
     monkeypatch.setattr(festival, "_recent", type(festival._recent)())
     with pytest.raises(UsageError, match="apt-get install festival festvox-us-slt-hts"):
         festival.speak("Hello.")
+
+
+def test_a_forked_child_gets_a_festival_of_its_own():
+    """A server's worker forked after the parent spoke must not talk down the parent's pipes: both
+    go on speaking, and get the same speech."""
+    import os
+
+    text = "Our new neighbours moved in on a rainy Thursday."
+    parent = festival.speak(text)
+    read_fd, write_fd = os.pipe()
+    pid = os.fork()
+    if pid == 0:  # pragma: no cover - the child reports through the pipe
+        status = 1
+        try:
+            festival._recent.clear()
+            child = festival.speak(text)
+            same = np.array_equal(child.audio, parent.audio) and festival._festival.owner == os.getpid()
+            os.write(write_fd, b"same" if same else b"differ")
+            status = 0
+        finally:
+            os._exit(status)
+    os.close(write_fd)
+    answer = os.read(read_fd, 16)
+    os.close(read_fd)
+    _, status = os.waitpid(pid, 0)
+    assert status == 0 and answer == b"same"
+    festival._recent.clear()
+    np.testing.assert_array_equal(festival.speak(text).audio, parent.audio)
