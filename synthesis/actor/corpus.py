@@ -29,11 +29,9 @@ MIN_SIZE, MAX_SIZE = 64, 1024
 
 FORMAT = "vtts-corpus"
 FORMAT_VERSION = 1
-HTK_UNITS = 10_000_000
-SPEECH_ENGINES = {
-    "festival": f"festival {festival.VOICE}",
-    "espeak": "espeak-ng en-us",
-}  # HTS label times are in 100 ns
+HTK_UNITS = 10_000_000  # HTS label times are in 100 ns
+# corpus.json's "speech": which voice spoke the corpus (training reads it to choose say's engine)
+SPEECH_ENGINES = {"festival": f"festival {festival.VOICE}", "espeak": "espeak-ng en-us"}
 
 
 @dataclass(frozen=True)

@@ -2,9 +2,8 @@
 
 English is spoken by festival's HMM voice (``synthesis.frontend.festival``) with the emotion's rate,
 F0 level and range and spectral tilt applied to the voice's model (``synthesis.frontend.htsvoice``)
-and its energy as a gain;
-``engine="espeak"`` keeps espeak-ng's formant voice with its per-emotion settings (other languages,
-machines without festival, and the corpora recorded before festival).
+and its energy as a gain. ``engine="espeak"`` keeps espeak-ng's formant voice with its per-emotion
+settings (other languages, machines without festival, and the corpora recorded before festival).
 """
 
 from __future__ import annotations
