@@ -82,6 +82,9 @@ FACIAL_ACTIONS: dict[str, dict[str, float]] = {
     },
 }
 
+# (emotion, action) amplitudes: what mixed_actions weighs, built once (it runs for every frame)
+_ACTION_TABLE = np.array([[FACIAL_ACTIONS[e].get(a, 0.0) for a in ACTIONS] for e in EMOTIONS])
+
 # How strongly each emotion articulates (hyper- or hypo-articulation scales the mouth movements).
 ARTICULATION_GAIN = {"neutral": 1.0, "tender": 0.85, "angry": 1.2, "afraid": 0.95, "happy": 1.1, "sad": 0.72}
 
@@ -184,8 +187,7 @@ def mixed_actions(intensity: np.ndarray) -> np.ndarray:
     -------
     ndarray of shape (..., n_actions)
     """
-    table = np.array([[FACIAL_ACTIONS[e].get(a, 0.0) for a in ACTIONS] for e in EMOTIONS])
-    return np.asarray(intensity) @ table
+    return np.asarray(intensity) @ _ACTION_TABLE
 
 
 def _normalised(weights: np.ndarray) -> np.ndarray:

@@ -31,7 +31,8 @@ from synthesis.actor.identity import Identity
 JAW_RANGE = 14.0  # face units of chin travel at jaw = 1
 REST_CORNER_DROP = 0.3  # face units the relaxed mouth's corners sit below the line where the lips meet
 JAW_ANGLE = 0.45  # radians of jaw rotation at jaw = 1 (about 26 degrees, a wide-open vowel)
-ASYMMETRY = 0.12  # the left side's corner pull and outer brow raise are 1 + this, the right's 1 - this
+# Corner pull and outer brow raise are 1 + this on the face's left (x right of the mouth centre), 1 - this on its right
+ASYMMETRY = 0.12
 SMILE_CORNER_UP = FACIAL_ACTIONS["happy"]["corner_up"]  # the happy face's corner pull: a full smile
 ANGRY_LIP_PRESS = FACIAL_ACTIONS["angry"]["lip_press"]  # anger's press: the firmest closure
 
@@ -141,11 +142,6 @@ class FaceRig:
         rest[self.cheeks[2:], 1] += 0.35 * drop.mean()
         return rest, closed_by
 
-    @staticmethod
-    def _left(side: np.ndarray) -> np.ndarray:
-        """+1 on the face's own left (the image's right, x above the mouth's centre), -1 on its right."""
-        return np.sign(side)
-
     def _field(self, name: str) -> np.ndarray:
         u, rest, g = self.unit, self.rest, self.identity.group
         field = np.zeros_like(rest)
@@ -180,7 +176,7 @@ class FaceRig:
                 if name == "brow_inner_raise":
                     field[brow, 1] = -u * t
                 elif name == "brow_outer_raise":
-                    field[brow, 1] = -u * (1 - t) * (1 + ASYMMETRY * self._left(side[brow]))
+                    field[brow, 1] = -u * (1 - t) * (1 + ASYMMETRY * side[brow])
                 elif name == "brow_lower":
                     field[brow, 1] = u * (0.7 + 0.3 * t)
                 else:
@@ -197,7 +193,7 @@ class FaceRig:
             field[corners_outer, 1] = -u
             field[self.cheeks[2:], 1] = -0.4 * u
             field[self.lo[[1, 7, 9, 15]], 1] = -0.5 * u
-            field *= (1 + ASYMMETRY * self._left(side))[:, None]
+            field *= (1 + ASYMMETRY * side)[:, None]
         elif name == "corner_out":
             field[corners_outer, 0] = side[corners_outer] * u
             field[self.lo[[1, 7, 9, 15]], 0] = side[self.lo[[1, 7, 9, 15]]] * 0.5 * u

@@ -212,10 +212,11 @@ def _phones(events: list[tuple[int, int, str, int]], n_samples: int) -> list[Pho
         cursor = max(cursor, end)
     if cursor < n_samples:
         phones.append(Phone("_", cursor, n_samples, word))
-    return _merge_pauses(phones)
+    return merge_pauses(phones)
 
 
-def _merge_pauses(phones: list[Phone]) -> list[Phone]:
+def merge_pauses(phones: list[Phone]) -> list[Phone]:
+    """Adjacent pauses become one, with the first one's start and word."""
     merged: list[Phone] = []
     for phone in phones:
         if merged and phone.name == "_" and merged[-1].name == "_":

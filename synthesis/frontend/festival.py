@@ -32,7 +32,7 @@ import numpy as np
 from scipy.signal import resample_poly
 
 from synthesis.errors import UsageError
-from synthesis.frontend.espeak import Phone, SpeechResult
+from synthesis.frontend.espeak import Phone, SpeechResult, merge_pauses
 from synthesis.frontend.htsvoice import HtsStyle, HtsVoice
 
 VOICE = "cmu_us_slt_arctic_hts"
@@ -277,15 +277,8 @@ def _phones(segments: list[list[str]], n_samples: int) -> list[Phone]:
             if name in VOWELS and stress == "1":
                 mapped = "'" + mapped
         if stop > start:
-            if phones and mapped == "_" and phones[-1].name == "_":
-                stop_phone = phones.pop()
-                start = stop_phone.start
             phones.append(Phone(mapped, start, stop, max(word, 0) if mapped != "_" else word))
             start = stop
     if start < n_samples:
-        if phones and phones[-1].name == "_":
-            last = phones.pop()
-            phones.append(Phone("_", last.start, n_samples, last.word_index))
-        else:
-            phones.append(Phone("_", start, n_samples, word))
-    return phones
+        phones.append(Phone("_", start, n_samples, word))
+    return merge_pauses(phones)
