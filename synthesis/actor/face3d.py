@@ -8,8 +8,9 @@ each vertex about a pivot in the neck and projects it orthographically.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
+import cv2
 import numpy as np
 
 from synthesis.actor.identity import Identity
@@ -61,6 +62,7 @@ class HeadModel:
     head_mask: np.ndarray
     rest_shade: np.ndarray
     depth_fn: object = None
+    _coarse_grid: tuple | None = field(default=None, repr=False, compare=False)
 
     def depth_at(self, xy: np.ndarray) -> np.ndarray:
         """Depth of image points at rest, ndarray of shape xy.shape[:-1]."""
@@ -162,7 +164,24 @@ class HeadModel:
         rotation = rotation_matrix(*angles).astype(np.float32)
         # (R n) . l == n . (R^T l): one matrix-vector product over all pixels.
         light = rotation.T @ LIGHT.astype(np.float32)
-        shade = AMBIENT + (1 - AMBIENT) * np.clip(self.normals @ light, 0, None)
+        # The ratio varies smoothly (the head's normals do), so it is computed on a grid of half
+        # the resolution and interpolated; the head's outline keeps full resolution through
+        # the mask, so off the head the ratio is exactly 1.
+        normals, rest_shade = self._coarse()
+        shade = AMBIENT + (1 - AMBIENT) * np.clip(normals @ light, 0, None)
         # Damped (power 0.7) and bounded: the photograph's own lighting is only approximately ours.
-        ratio = np.clip(shade / np.maximum(self.rest_shade, 0.2), 0.6, 1.35) ** 0.7
-        return 1 + self.head_mask * (ratio - 1)
+        coarse = np.clip(shade / rest_shade, 0.6, 1.35) ** 0.7 - 1
+        size = self.head_mask.shape[::-1]
+        return 1 + self.head_mask * cv2.resize(coarse, size, interpolation=cv2.INTER_LINEAR)
+
+    def _coarse(self) -> tuple[np.ndarray, np.ndarray]:
+        """Normals (unit length again) and their rest shading (at least 0.2) at half resolution;
+        the rest shading comes from the same normals, so an unturned head's ratio is exactly 1."""
+        if self._coarse_grid is None:
+            height, width = self.head_mask.shape
+            half = (max(width // 2, 1), max(height // 2, 1))
+            normals = cv2.resize(self.normals, half, interpolation=cv2.INTER_AREA)
+            normals /= np.linalg.norm(normals, axis=-1, keepdims=True)
+            rest_shade = np.maximum(AMBIENT + (1 - AMBIENT) * np.clip(normals @ LIGHT, 0, None), 0.2)
+            self._coarse_grid = (normals.astype(np.float32), rest_shade.astype(np.float32))
+        return self._coarse_grid

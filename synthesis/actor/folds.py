@@ -12,6 +12,8 @@ photograph's own shading rather than anything painted.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import cv2
 import numpy as np
 
@@ -22,6 +24,53 @@ from synthesis.actor.identity import Identity
 FULL_CHEEK_RAISE = FACIAL_ACTIONS["happy"]["cheek_raise"]
 FULL_CORNER_UP = FACIAL_ACTIONS["happy"]["corner_up"]
 MAX_FOLDS = 1.6  # an intensity above 1 deepens them further, up to this factor
+
+
+@dataclass(frozen=True)
+class TextureLayer:
+    """What an expression adds to the rest texture at full strength, stored only over the box
+    where it is not zero (adding a whole frame for a few hundred pixels costs every frame).
+
+    rows, cols : slice
+        Where the layer lies in the rest texture.
+    pixels : ndarray of shape (height, width, 3), float32
+    """
+
+    rows: slice
+    cols: slice
+    pixels: np.ndarray
+
+    @classmethod
+    def bounded(cls, layer: np.ndarray) -> TextureLayer:
+        """The layer (ndarray of shape (size, size, 3)) cut to the box where it is not zero."""
+        rows, cols = np.nonzero(np.abs(layer).sum(axis=-1) > 1e-3)
+        if len(rows) == 0:
+            return cls(slice(0, 0), slice(0, 0), np.zeros((0, 0, 3), np.float32))
+        box = (slice(int(rows.min()), int(rows.max()) + 1), slice(int(cols.min()), int(cols.max()) + 1))
+        return cls(box[0], box[1], np.ascontiguousarray(layer[box], np.float32))
+
+    def full(self, size: int) -> np.ndarray:
+        """The layer over the whole texture: ndarray of shape (size, size, 3), float32."""
+        out = np.zeros((size, size, 3), np.float32)
+        out[self.rows, self.cols] = self.pixels
+        return out
+
+
+def compose(rest: np.ndarray, weighted: list[tuple[float, TextureLayer]]) -> np.ndarray:
+    """The rest texture (not modified) plus each layer times its amount; ``rest`` itself when
+    there is nothing to add.
+
+    Parameters
+    ----------
+    rest : ndarray of shape (size, size, 3), float32
+    weighted : list of (float, TextureLayer)
+    """
+    if not weighted:
+        return rest
+    out = rest.copy()
+    for amount, layer in weighted:
+        out[layer.rows, layer.cols] += amount * layer.pixels
+    return out
 
 
 class SmileFolds:
@@ -41,7 +90,12 @@ class SmileFolds:
         Where folds are taken from.
     rest : ndarray of shape (size, size, 3), float32
     folds : ndarray of shape (size, size, 3), float32, darker than the skin around it
-        ``rest + folds`` is the photograph.
+    cheek_mask : ndarray of shape (size, size), float32 in [0, 1]
+    cheeks : ndarray of shape (size, size, 3), float32
+        The cheeks' bulge: the shading of the raised cheeks, lighter on their apples.
+        ``rest + folds + cheeks`` is the photograph.
+    smile : TextureLayer
+        What a full smile adds to the rest face: ``folds + cheeks``.
     """
 
     def __init__(self, identity: Identity, texture: np.ndarray, unit: float):
@@ -51,14 +105,26 @@ class SmileFolds:
         luma = detail @ np.array([0.299, 0.587, 0.114], np.float32)
         dark = np.where(luma[..., None] < 0, detail, 0)
         self.folds = (self.mask[..., None] * dark).astype(np.float32)
-        self.rest = (texture - self.folds).astype(np.float32)
+        # The smile's raised cheeks: the photograph's shading at the scale of the cheek's bulge
+        # (a band between about two and eight face units, both lighter and darker than the face
+        # around it) over each cheek's apple; the folds are taken out first so they are not
+        # counted twice.
+        unfolded = texture - self.folds
+        self.cheek_mask = cheek_mask(identity, unit)
+        bulge = cv2.GaussianBlur(unfolded, (0, 0), 2.0 * unit) - cv2.GaussianBlur(unfolded, (0, 0), 8.0 * unit)
+        self.cheeks = (self.cheek_mask[..., None] * bulge).astype(np.float32)
+        self.rest = (unfolded - self.cheeks).astype(np.float32)
+        self.smile = TextureLayer.bounded(self.folds + self.cheeks)
+
+    def weighted_layers(self, actions: np.ndarray) -> list[tuple[float, TextureLayer]]:
+        """The smile layer and its amount for one frame's facial actions (ndarray of shape
+        (len(ACTIONS),)), or nothing for a face that does not smile."""
+        amount = smile_amount(actions)
+        return [(amount, self.smile)] if amount > 0 else []
 
     def texture(self, actions: np.ndarray) -> np.ndarray:
-        """The texture for one frame's facial actions (ndarray of shape (len(ACTIONS),))."""
-        amount = smile_amount(actions)
-        if amount <= 0:
-            return self.rest
-        return self.rest + amount * self.folds
+        """The texture for one frame's facial actions, with the smile and nothing else."""
+        return compose(self.rest, self.weighted_layers(actions))
 
 
 def smile_amount(actions: np.ndarray) -> float:
@@ -66,6 +132,60 @@ def smile_amount(actions: np.ndarray) -> float:
     cheek = actions[ACTIONS.index("cheek_raise")] / FULL_CHEEK_RAISE
     corners = actions[ACTIONS.index("corner_up")] / FULL_CORNER_UP
     return float(np.clip(0.6 * cheek + 0.4 * corners, 0, MAX_FOLDS))
+
+
+def nasolabial_paths(identity: Identity, unit: float) -> list[np.ndarray]:
+    """The two nasolabial folds as polylines from the nose wing down past the mouth corner.
+
+    Returns
+    -------
+    list of two ndarray of shape (3, 2)
+        Rest pixels, the face's right fold (image left) first.
+    """
+    points, group = identity.points, identity.group
+    lips, nose = points[group("lips_outer")], points[group("nose_base")]
+    centre_x = 0.5 * (lips[0, 0] + lips[8, 0])
+    paths = []
+    for corner, wing in ((lips[0], nose[0]), (lips[8], nose[-1])):
+        out = np.array([np.sign(corner[0] - centre_x), 0.0])
+        # Traced on the photograph: each fold leaves the cheek beside the nose wing, passes
+        # about eight units outside the mouth corner and ends fifteen units below it.
+        paths.append(
+            np.array(
+                [
+                    wing + out * 12.0 * unit + [0, 1.0 * unit],
+                    corner + out * 8.0 * unit + [0, 1.0 * unit],
+                    corner + out * 12.0 * unit + [0, 15.0 * unit],
+                ]
+            )
+        )
+    return paths
+
+
+def cheek_mask(identity: Identity, unit: float) -> np.ndarray:
+    """Soft ellipses over the cheeks' apples (below each eye, beside the nose, above the
+    nasolabial fold), clear of the nose, lips and eyes.
+
+    Returns
+    -------
+    ndarray of shape (size, size), float32 in [0, 1]
+    """
+    size = identity.size
+    points, group = identity.points, identity.group
+    mask = np.zeros((size, size), np.float32)
+    nose = points[group("nose_base")]
+    for eye in (points[group("eye_left")], points[group("eye_right")]):
+        centre = eye.mean(axis=0)
+        side = np.sign(centre[0] - nose[:, 0].mean())
+        apple = np.array([centre[0] + side * 2.0 * unit, 0.5 * (centre[1] + nose[:, 1].mean()) + 2.0 * unit])
+        axes = (int(round(9.0 * unit * 16)), int(round(7.0 * unit * 16)))
+        cv2.ellipse(mask, tuple(np.round(apple * 16).astype(int)), axes, 0, 0, 360, 1.0, -1, cv2.LINE_AA, 4)
+    keep_clear = np.zeros((size, size), np.uint8)
+    for name in ("lips_outer", "nose_base", "nose_bridge", "eye_left", "eye_right"):
+        cv2.fillPoly(keep_clear, [np.round(points[group(name)] * 16).astype(np.int32)], 255, cv2.LINE_8, 4)
+    distance = cv2.distanceTransform(255 - keep_clear, cv2.DIST_L2, 5)
+    mask *= np.clip((distance - 2.0 * unit) / (2.0 * unit), 0, 1)
+    return cv2.GaussianBlur(mask, (0, 0), 2.0 * unit).clip(0, 1)
 
 
 def fold_mask(identity: Identity, unit: float) -> np.ndarray:
@@ -76,20 +196,10 @@ def fold_mask(identity: Identity, unit: float) -> np.ndarray:
     size = identity.size
     points, group = identity.points, identity.group
     mask = np.zeros((size, size), np.float32)
-    lips, nose = points[group("lips_outer")], points[group("nose_base")]
+    lips = points[group("lips_outer")]
     centre_x = 0.5 * (lips[0, 0] + lips[8, 0])
     width = max(int(round(5.0 * unit)), 1)
-    for corner, wing in ((lips[0], nose[0]), (lips[8], nose[-1])):
-        out = np.array([np.sign(corner[0] - centre_x), 0.0])
-        # Traced on the photograph: each fold leaves the cheek beside the nose wing, passes
-        # about eight units outside the mouth corner and ends fifteen units below it.
-        fold = np.array(
-            [
-                wing + out * 12.0 * unit + [0, 1.0 * unit],
-                corner + out * 8.0 * unit + [0, 1.0 * unit],
-                corner + out * 12.0 * unit + [0, 15.0 * unit],
-            ]
-        )
+    for fold in nasolabial_paths(identity, unit):
         cv2.polylines(mask, [np.round(fold * 16).astype(np.int32)], False, 1.0, width, cv2.LINE_AA, 4)
     for eye, outer in ((points[group("eye_left")], 0), (points[group("eye_right")], 5)):
         side = np.sign(eye[outer, 0] - eye[:, 0].mean())

@@ -9,14 +9,20 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from synthesis.actor.expression import mixed_actions
+from synthesis.actor.expression import ACTIONS, mixed_actions
 from synthesis.actor.face3d import HeadModel
-from synthesis.actor.folds import SmileFolds
+from synthesis.actor.folds import SmileFolds, compose
 from synthesis.actor.identity import Identity, load_identity
 from synthesis.actor.rig import FaceRig
+from synthesis.actor.wrinkles import ExpressionLines
 from synthesis.geometry import PiecewiseAffineWarp
 
 CAVITY_RGB = np.array([58.0, 22.0, 26.0])
+# Skin stretched over a feature (the chin of an open jaw, the cheeks of a wide smile) thins and
+# catches more light; skin pushed together bunches and shades itself. Brightness follows each
+# triangle's area against the rest face to this power (a 30% stretch brightens by about 4%).
+STRETCH_SHADING = 0.15
+STRETCH_LIMITS = (0.9, 1.08)
 TONGUE_RGB = np.array([150.0, 72.0, 78.0])
 
 
@@ -56,6 +62,15 @@ class ActorRenderer:
         self._teeth_layers = self._teeth_sprites()
         self.texture = self._texture_without_teeth()
         self.folds = SmileFolds(self.identity, self.texture, self.rig.unit)
+        self.lines = ExpressionLines(self.identity, self.folds.folds, self.folds.rest, self.rig.unit)
+        # Stretch is measured against the face with every control at zero (the rig's rest shape
+        # after its constraints, which move the inner lip corners).
+        relaxed, _ = self.rig.deform(np.zeros(5), np.zeros(len(ACTIONS)), 0.0)
+        self._rest_areas = triangle_areas(relaxed, self.identity.triangles)
+        # Eye and mouth openings are slivers at rest and not skin: they keep their brightness.
+        self._skin = np.ones(len(self.identity.triangles), bool)
+        for inside in self.identity.openings.values():
+            self._skin[inside] = False
         photo_anchor_depth = self.head.depth_at(self.rig.teeth_rest)
         self._teeth_depth = photo_anchor_depth
 
@@ -146,14 +161,40 @@ class ActorRenderer:
         """
         vertices, teeth, face_frame = self.controls_to_shape(controls)
         angles = tuple(controls.pose[:3])
-        shading = self.head.shading(angles)
-        texture = self.folds.texture(mixed_actions(controls.emotion))
-        source = np.dstack([texture, shading])
-        map_x, map_y, _ = self.warp.maps(self.identity.vertices, vertices)
-        warped = cv2.remap(source, map_x, map_y, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
-        face = warped[..., :3] * warped[..., 3:4]
+        actions = mixed_actions(controls.emotion)
+        texture = compose(self.folds.rest, self.folds.weighted_layers(actions) + self.lines.weighted_layers(actions))
+        map_x, map_y, index = self.warp.maps(self.identity.vertices, vertices)
+        warped = cv2.remap(texture, map_x, map_y, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+        pose_shading = cv2.remap(
+            self.head.shading(angles), map_x, map_y, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE
+        )
+        light = pose_shading * self._stretch_shading(face_frame, index)
+        face = cv2.multiply(warped, cv2.merge([light, light, light]))
         frame = self._composite_mouth(face, vertices, teeth, face_frame, angles[2])
-        return np.clip(frame + 0.5, 0, 255).astype(np.uint8), vertices[: self.identity.n_points].copy()
+        # Rounded and saturated to 8 bits (the values are never negative, so the absolute value
+        # changes nothing).
+        return cv2.convertScaleAbs(frame), vertices[: self.identity.n_points].copy()
+
+    def _stretch_shading(self, face_frame: np.ndarray, index: np.ndarray) -> np.ndarray:
+        """Brightness factor per frame pixel from how stretched the skin under it is.
+
+        Parameters
+        ----------
+        face_frame : ndarray of shape (n_vertices, 2)
+            This frame's shape before head motion (turning the head stretches nothing).
+        index : ndarray of shape (size, size), int32
+            The triangle under each frame pixel, -1 off the mesh.
+
+        Returns
+        -------
+        ndarray of shape (size, size), float32
+        """
+        ratio = triangle_areas(face_frame, self.identity.triangles) / self._rest_areas
+        factor = np.clip(np.clip(ratio, 0.25, 4.0) ** STRETCH_SHADING, *STRETCH_LIMITS).astype(np.float32)
+        factor[~self._skin] = 1.0
+        per_pixel = np.append(factor, np.float32(1.0))[index]  # index -1 picks the appended 1
+        # Smoothed over about three face units so triangle edges do not show as facets.
+        return cv2.GaussianBlur(per_pixel, (0, 0), 3.0 * self.rig.unit)
 
     def _cavity(self, x0, y0, x1, y1, lower_anchor) -> np.ndarray:
         """The dark mouth cavity with a tongue that rests behind the lower teeth."""
@@ -196,3 +237,10 @@ class ActorRenderer:
         m = (mask[region] / 255.0)[..., None] * float(np.clip((gap - 0.3) / 1.5, 0, 1))
         face[region] = face[region] * (1 - m) + mouth * m
         return face
+
+
+def triangle_areas(vertices: np.ndarray, triangles: np.ndarray) -> np.ndarray:
+    """Unsigned area of each triangle: ndarray of shape (n_triangles,), at least 1e-6."""
+    a, b, c = (vertices[triangles[:, k]] for k in range(3))
+    cross = (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0])
+    return np.maximum(0.5 * np.abs(cross), 1e-6)

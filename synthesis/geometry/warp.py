@@ -77,11 +77,17 @@ class PiecewiseAffineWarp:
         if index is None:
             index = self.triangle_map(dst)
         affines = triangle_affines(np.asarray(src, float), np.asarray(dst, float), self.triangles).astype(np.float32)
-        # Pixels outside the mesh use an all-zero affine and are then marked -1.
-        padded = np.concatenate([affines, np.zeros((1, 2, 3), np.float32)])
-        a = padded[index]  # (H, W, 2, 3)
-        map_x = a[..., 0, 0] * self._xs + a[..., 0, 1] * self._ys + a[..., 0, 2]
-        map_y = a[..., 1, 0] * self._xs + a[..., 1, 1] * self._ys + a[..., 1, 2]
+        # Pixels outside the mesh (index -1, which ``mode="wrap"`` sends to the last row) use an
+        # all-zero affine and are then marked -1. One gather per coefficient from a small table
+        # takes half the time of gathering (H, W, 2, 3) affines at once.
+        table = np.concatenate([affines.reshape(-1, 6), np.zeros((1, 6), np.float32)])
+        a = [np.take(table[:, k], index, mode="wrap") for k in range(6)]
+        map_x = a[0] * self._xs
+        map_x += a[1] * self._ys
+        map_x += a[2]
+        map_y = a[3] * self._xs
+        map_y += a[4] * self._ys
+        map_y += a[5]
         outside = index < 0
         map_x[outside] = -1
         map_y[outside] = -1

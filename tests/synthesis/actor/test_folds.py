@@ -6,7 +6,7 @@ import pytest
 
 from synthesis import EMOTIONS
 from synthesis.actor.expression import mixed_actions
-from synthesis.actor.folds import MAX_FOLDS, smile_amount
+from synthesis.actor.folds import MAX_FOLDS, TextureLayer, compose, smile_amount
 from synthesis.actor.render import ActorRenderer, FrameControls
 
 
@@ -46,7 +46,8 @@ def test_smile_amount_follows_the_cheeks_and_corners():
 
 def test_the_folds_are_the_photograph_minus_the_rest_face(renderer):
     folds = renderer.folds
-    np.testing.assert_allclose(folds.rest + folds.folds, renderer.texture, atol=1e-3)
+    np.testing.assert_allclose(folds.rest + folds.folds + folds.cheeks, renderer.texture, atol=1e-3)
+    np.testing.assert_allclose(folds.smile.full(renderer.size), folds.folds + folds.cheeks, atol=1e-3)
     luma = folds.folds @ np.array([0.299, 0.587, 0.114], np.float32)
     assert (luma <= 1e-3).all()  # only darker-than-skin detail is taken out
     assert (np.abs(folds.folds).sum(-1) > 0).mean() < 0.05  # and only along the folds
@@ -64,6 +65,37 @@ def test_a_smile_darkens_its_folds_on_the_rendered_face(renderer, monkeypatch):
         return renderer.render(rest_controls(emotion))[0].astype(float).mean(-1)[mask].mean()
 
     happy, sad = fold_luma("happy"), fold_luma("sad")
-    monkeypatch.setattr(renderer.folds, "folds", np.zeros_like(renderer.folds.folds))
+    # The cheeks without the folds.
+    monkeypatch.setattr(renderer.folds, "smile", TextureLayer.bounded(renderer.folds.cheeks))
     assert fold_luma("happy") - happy > 4  # 6.2 grey levels on the default identity
     assert fold_luma("sad") == pytest.approx(sad)
+
+
+def test_the_photographs_cheek_bulge_is_taken_out_of_the_rest_face_and_given_back_by_a_smile(renderer):
+    """The photograph's lit cheek apples (its smile's bulge) are lighter than the neutral face's
+    and come back with the happy face's smile."""
+    folds = renderer.folds
+    apples = folds.cheek_mask > 0.8
+    assert apples.sum() > 150  # two apples of over a hundred pixels each (254 on the default identity)
+    luma = np.array([0.299, 0.587, 0.114], np.float32)
+    photo, rest = (renderer.texture @ luma)[apples].mean(), (folds.rest @ luma)[apples].mean()
+    assert photo - rest > 2  # the bulge's highlight
+    happy = folds.texture(mixed_actions(np.eye(6)[EMOTIONS.index("happy")]))
+    np.testing.assert_allclose((happy @ luma)[apples].mean(), photo, atol=0.05)
+    lips = renderer.identity.points[renderer.identity.group("lips_outer")]
+    x, y = np.round(lips.mean(axis=0)).astype(int)
+    assert folds.cheek_mask[y, x] == 0  # the mouth keeps its own shading
+
+
+def test_compose_adds_each_layer_in_its_box_and_leaves_the_rest_texture_alone():
+    rest = np.full((6, 6, 3), 100.0, np.float32)
+    layer = np.zeros((6, 6, 3), np.float32)
+    layer[2:4, 1:3] = -10.0
+    bounded = TextureLayer.bounded(layer)
+    assert (bounded.rows, bounded.cols) == (slice(2, 4), slice(1, 3))
+    np.testing.assert_array_equal(bounded.full(6), layer)
+    out = compose(rest, [(0.5, bounded), (1.0, bounded)])
+    np.testing.assert_allclose(out, rest + 1.5 * layer)
+    assert (rest == 100).all()
+    assert compose(rest, []) is rest
+    assert TextureLayer.bounded(np.zeros((4, 4, 3), np.float32)).pixels.size == 0
