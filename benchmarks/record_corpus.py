@@ -20,7 +20,7 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from machine import describe, one_core_prefix
+from machine import describe, one_core_prefix, speed_note
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -61,6 +61,7 @@ def main() -> None:
     frames = sum(c["frames"] for c in corpus["clips"])
     best = min(times)
     print(f"date: {datetime.date.today()}  machine: {describe()}")
+    print(speed_note())
     shown = [*pin, "python", "-m", "synthesis", "record-corpus", "OUT", *command[len(pin) + 5 :]]
     print(f"command: {' '.join(shown)}")
     print(f"clips: {len(corpus['clips'])}  frames: {frames}  ({frames / args.fps:.0f} s of video)")

@@ -16,6 +16,7 @@ from synthesis.actor.identity import Identity, load_identity
 from synthesis.actor.rig import FaceRig
 from synthesis.actor.wrinkles import ExpressionLines
 from synthesis.geometry import PiecewiseAffineWarp
+from synthesis.geometry.warp import rasterise
 
 CAVITY_RGB = np.array([58.0, 22.0, 26.0])
 # Skin stretched over a feature (the chin of an open jaw, the cheeks of a wide smile) thins and
@@ -71,6 +72,7 @@ class ActorRenderer:
         self._skin = np.ones(len(self.identity.triangles), bool)
         for inside in self.identity.openings.values():
             self._skin[inside] = False
+        self._rest_orientation = triangle_orientation(self.identity.vertices, self.identity.triangles)
         photo_anchor_depth = self.head.depth_at(self.rig.teeth_rest)
         self._teeth_depth = photo_anchor_depth
 
@@ -163,7 +165,7 @@ class ActorRenderer:
         angles = tuple(controls.pose[:3])
         actions = mixed_actions(controls.emotion)
         texture = compose(self.folds.rest, self.folds.weighted_layers(actions) + self.lines.weighted_layers(actions))
-        map_x, map_y, index = self.warp.maps(self.identity.vertices, vertices)
+        map_x, map_y, index = self.warp.maps(self.identity.vertices, vertices, self._triangle_map(vertices))
         warped = cv2.remap(texture, map_x, map_y, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
         pose_shading = cv2.remap(
             self.head.shading(angles), map_x, map_y, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE
@@ -174,6 +176,27 @@ class ActorRenderer:
         # Rounded and saturated to 8 bits (the values are never negative, so the absolute value
         # changes nothing).
         return cv2.convertScaleAbs(frame), vertices[: self.identity.n_points].copy()
+
+    def _triangle_map(self, vertices: np.ndarray) -> np.ndarray:
+        """The triangle under each frame pixel, with triangles turned inside out drawn first.
+
+        A turned head folds a few thin triangles over at the face's edge (the jaw line against
+        the neck); drawn in their usual order they would lay a dotted line of the photograph's
+        background across the cheek. Drawn first, the triangles around them paint over them,
+        as the lids and lips paint over a closed eye's or mouth's slivers.
+
+        Returns
+        -------
+        ndarray of shape (size, size), int32
+            Triangle indices in the identity's order, -1 off the mesh.
+        """
+        triangles = self.identity.triangles
+        flipped = np.flatnonzero((triangle_orientation(vertices, triangles) != self._rest_orientation) & self._skin)
+        if len(flipped) == 0:
+            return self.warp.triangle_map(vertices)
+        order = np.concatenate([flipped, np.setdiff1d(np.arange(len(triangles)), flipped)])
+        index = rasterise(vertices, triangles[order], self.warp.size)
+        return np.append(order, -1).astype(np.int32)[index]  # index -1 picks the appended -1
 
     def _stretch_shading(self, face_frame: np.ndarray, index: np.ndarray) -> np.ndarray:
         """Brightness factor per frame pixel from how stretched the skin under it is.
@@ -239,8 +262,16 @@ class ActorRenderer:
         return face
 
 
+def _doubled_signed_areas(vertices: np.ndarray, triangles: np.ndarray) -> np.ndarray:
+    a, b, c = (vertices[triangles[:, k]] for k in range(3))
+    return (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0])
+
+
 def triangle_areas(vertices: np.ndarray, triangles: np.ndarray) -> np.ndarray:
     """Unsigned area of each triangle: ndarray of shape (n_triangles,), at least 1e-6."""
-    a, b, c = (vertices[triangles[:, k]] for k in range(3))
-    cross = (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0])
-    return np.maximum(0.5 * np.abs(cross), 1e-6)
+    return np.maximum(0.5 * np.abs(_doubled_signed_areas(vertices, triangles)), 1e-6)
+
+
+def triangle_orientation(vertices: np.ndarray, triangles: np.ndarray) -> np.ndarray:
+    """+1 or -1 per triangle (which way round its corners go), 0 for a degenerate one."""
+    return np.sign(_doubled_signed_areas(vertices, triangles))

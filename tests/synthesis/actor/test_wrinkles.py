@@ -9,7 +9,7 @@ from synthesis import EMOTIONS
 from synthesis.actor import render as render_module
 from synthesis.actor.expression import mixed_actions
 from synthesis.actor.folds import TextureLayer
-from synthesis.actor.render import ActorRenderer, FrameControls, triangle_areas
+from synthesis.actor.render import ActorRenderer, FrameControls, triangle_areas, triangle_orientation
 from synthesis.actor.wrinkles import MAX_LINES, crease_strip, line_amounts, resample
 
 LUMA = np.array([0.299, 0.587, 0.114])
@@ -149,3 +149,22 @@ def test_an_open_jaw_brightens_stretched_skin_and_darkens_compressed_skin(render
     assert change[per_pixel > 1.25].mean() > 2
     assert change[per_pixel < 0.8].mean() < -2
     assert np.abs(change[per_pixel == 1.0]).mean() < 0.5  # unstretched skin keeps its light
+
+
+@pytest.mark.parametrize("pose", [(20, 0), (-20, 0), (0, 12), (25, 8)])
+def test_triangles_a_turned_head_folds_over_are_painted_over(renderer, pose):
+    """A turned head folds a few thin triangles at the jaw line inside out; drawn in their usual
+    order they showed a dotted line of background across the cheek (13 pixels at yaw +20)."""
+    yaw, pitch = pose
+    frame_controls = FrameControls(np.zeros(5), emotion("neutral"), 0.0, np.array([yaw, pitch, 0, 0, 0.0]))
+    vertices, _, _ = renderer.controls_to_shape(frame_controls)
+    triangles = renderer.identity.triangles
+    flipped = np.flatnonzero((triangle_orientation(vertices, triangles) != renderer._rest_orientation) & renderer._skin)
+    assert len(flipped) > 0  # the case this guards against
+    index = renderer._triangle_map(vertices)
+    assert not np.isin(index, flipped).any()
+    assert (index >= 0).all()  # and nothing is left uncovered
+    # Apart from the flipped triangles, every pixel keeps the triangle the usual order gives it.
+    usual = renderer.warp.triangle_map(vertices)
+    kept = ~np.isin(usual, flipped)
+    assert (index[kept] == usual[kept]).mean() > 0.999
