@@ -38,6 +38,7 @@ def main() -> None:
     start = time.perf_counter()
     from machine import describe, reference_seconds
 
+    from synthesis.frontend import festival
     from synthesis.output import write_synthesis
     from synthesis.voice import Synthesizer
 
@@ -46,6 +47,8 @@ def main() -> None:
     times, stages = [], []
     with tempfile.TemporaryDirectory() as scratch:
         for i in range(args.repeats + 1):
+            # A user's sentence is new to festival: nothing of the last run's speech is reused.
+            festival._recent.clear()
             t0 = time.perf_counter()
             result = synthesizer.synthesize(TEXT, {"happy": 1.0})
             t1 = time.perf_counter()

@@ -16,18 +16,62 @@ def write_synthesis(result, path: Path, modality: str = "av") -> None:
     with tempfile.TemporaryDirectory(prefix=".synthesis.", dir=path.parent) as scratch:
         scratch = Path(scratch)
         wav = scratch / "speech.wav"
-        write_wav(wav, result.audio, result.sample_rate)
         staged = scratch / f"out{path.suffix.lower()}"
+        size = (result.size, result.size)
+        if modality == "av" and getattr(result, "audio_pending", False):
+            # The voice is still speaking: render and encode the picture meanwhile, then mux.
+            silent = scratch / "picture.mp4"
+            with VideoWriter(silent, size, result.fps) as out:
+                for frame in result.frames():
+                    out.write(frame)
+            write_wav(wav, result.audio, result.sample_rate)
+            _mux(silent, wav, staged)
+            os.replace(staged, path)
+            return
+        if modality != "video":
+            write_wav(wav, result.audio, result.sample_rate)
         if modality == "audio":
             if path.suffix.lower() == ".wav":
                 os.replace(wav, staged)
             else:
                 _encode_m4a(wav, staged)
         else:
-            with VideoWriter(staged, (result.size, result.size), result.fps, wav if modality == "av" else None) as out:
+            with VideoWriter(staged, size, result.fps, wav if modality == "av" else None) as out:
                 for frame in result.frames():
                     out.write(frame)
         os.replace(staged, path)
+
+
+def _mux(video: Path, wav: Path, out: Path) -> None:
+    """``video``'s H.264 stream as it is, with ``wav`` as AAC, into a faststart MP4."""
+    import imageio_ffmpeg
+
+    subprocess.run(
+        [
+            imageio_ffmpeg.get_ffmpeg_exe(),
+            "-nostdin",
+            "-loglevel",
+            "error",
+            "-i",
+            str(video),
+            "-i",
+            str(wav),
+            "-map",
+            "0:v",
+            "-map",
+            "1:a",
+            "-c:v",
+            "copy",
+            "-c:a",
+            "aac",
+            *AAC_OPTIONS,
+            "-movflags",
+            "+faststart",
+            str(out),
+        ],
+        check=True,
+        capture_output=True,
+    )
 
 
 def _encode_m4a(wav: Path, out: Path) -> None:

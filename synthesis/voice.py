@@ -8,8 +8,10 @@ A voice is a directory: ``voice.json`` (format, version, inventory, training fac
 from __future__ import annotations
 
 import json
+import os
 import zipfile
 from collections.abc import Iterator
+from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -143,15 +145,31 @@ def check_voice_meta(meta: dict, source: Path) -> None:
 
 @dataclass
 class Synthesis:
-    """One synthesised clip: parameters per video frame, the audio, and the frames on demand."""
+    """One synthesised clip: parameters per video frame, the audio, and the frames on demand.
+
+    ``audio_source`` is the audio, or a future of it while the voice is still speaking (festival's
+    HMM voice speaks on the other core while the frames are rendered); ``audio`` waits for it.
+    """
 
     params: np.ndarray  # (n_frames, n_modes)
-    audio: np.ndarray  # (n_samples,) int16, n_frames / fps seconds
+    audio_source: np.ndarray | Future  # (n_samples,) int16, n_frames / fps seconds
     sample_rate: int
     fps: float
     phones: list
     size: int
     aam: AAM
+
+    @property
+    def audio(self) -> np.ndarray:
+        """ndarray of shape (n_samples,), int16: the clip's audio, once the voice has spoken it."""
+        if isinstance(self.audio_source, Future):
+            self.audio_source = self.audio_source.result()
+        return self.audio_source
+
+    @property
+    def audio_pending(self) -> bool:
+        """Whether the voice is still speaking (``audio`` would wait)."""
+        return isinstance(self.audio_source, Future) and not self.audio_source.done()
 
     @property
     def n_frames(self) -> int:
@@ -176,6 +194,10 @@ class Synthesizer:
 
     def __init__(self, voice: Voice | Path | str):
         self.voice = voice if isinstance(voice, Voice) else load_voice(Path(voice))
+        if speech_engine(self.voice) == "festival":
+            from synthesis.frontend import festival
+
+            festival.prestart()  # festival loads while the first sentence is analysed
 
     def speaker(self, vector: np.ndarray):
         """The sentence-to-speech function of this voice's engine in the expression ``vector``:
@@ -186,6 +208,16 @@ class Synthesizer:
         from synthesis.actor.speech import actor_speech
 
         return lambda sentence: actor_speech(sentence, vector, "festival")
+
+    def timer(self, vector: np.ndarray):
+        """The sentence-to-phones function that matches ``speaker(vector)`` to the sample and
+        returns silence in place of speech (festival's timing voice, a fifth of the time), or
+        ``None`` when the speaker is quick enough to wait for (espeak-ng)."""
+        if speech_engine(self.voice) != "festival":
+            return None
+        from synthesis.actor.speech import actor_timing
+
+        return lambda sentence: actor_timing(sentence, vector)
 
     def synthesize(
         self,
@@ -226,7 +258,14 @@ class Synthesizer:
         voice = self.voice
         check_trained(voice, vector)
         lam = expression_lambda(vector, voice.stream.weights_)
-        utterance = analyse(text, prosody_for(vector), lead_in=LEAD_IN, speak=self.speaker(vector))
+        prosody, speaker, timer = prosody_for(vector), self.speaker(vector), self.timer(vector)
+        # Festival's voice takes most of the time from text to clip: its timing voice gives the
+        # phones first, and the voice speaks in the background while the face is generated and
+        # rendered (video without audio does not wait for it at all).
+        utterance = analyse(text, prosody, lead_in=LEAD_IN, speak=timer or speaker)
+        speech = None
+        if timer is not None and durations == "audio":
+            speech = _background().submit(analyse, text, prosody, lead_in=LEAD_IN, speak=speaker)
         frames = phone_frames_from_times(utterance.phones, utterance.duration) if durations == "audio" else None
         static, used = generate_trajectory(
             voice.stream, voice.duration, voice.inventory, utterance.contexts, frames, lam
@@ -239,11 +278,53 @@ class Synthesizer:
         n_frames = max(int(np.ceil(seconds * fps - 1e-9)), 1)
         params = to_video_rate(static, fps, n_frames) * voice.aam.mode_sd_
         total = int(round(n_frames / fps * utterance.sample_rate))
-        audio = np.zeros(total, np.int16)
-        if durations == "audio":
-            audio[: min(total, len(utterance.audio))] = utterance.audio[:total]
+        if speech is not None:
+            audio = _chain(speech, lambda spoken: _clip_audio(spoken, total, utterance.phones))
+        else:
+            audio = _clip_audio(utterance if durations == "audio" else None, total, utterance.phones)
         size = size or int(voice.aam.backdrop_.shape[0])
         return Synthesis(params, audio, utterance.sample_rate, fps, utterance.phones, size, voice.aam)
+
+
+_pool: tuple[int, ThreadPoolExecutor] | None = None
+
+
+def _background() -> ThreadPoolExecutor:
+    """One worker thread for speech that goes on while the face is rendered (a forked child gets
+    its own: threads do not survive a fork)."""
+    global _pool
+    if _pool is None or _pool[0] != os.getpid():
+        _pool = (os.getpid(), ThreadPoolExecutor(max_workers=1, thread_name_prefix="vtts-speech"))
+    return _pool[1]
+
+
+def _chain(future: Future, then) -> Future:
+    """A future of ``then(future.result())``, its error passed on unchanged."""
+    chained: Future = Future()
+
+    def finish(done: Future) -> None:
+        try:
+            chained.set_result(then(done.result()))
+        except BaseException as error:  # handed on to whoever waits for the audio
+            chained.set_exception(error)
+
+    future.add_done_callback(finish)
+    return chained
+
+
+def _clip_audio(spoken, total: int, phones: list) -> np.ndarray:
+    """The clip's audio, ``total`` samples: the utterance's speech cut or padded with silence
+    (all silence for ``spoken=None``). Speech spoken after its timing was planned must have
+    exactly the planned phones, or lips and sound would drift apart."""
+    audio = np.zeros(total, np.int16)
+    if spoken is None:
+        return audio
+    if spoken.phones != phones:
+        raise RuntimeError(
+            "festival's voice spoke other phones than its timing voice gave: lips and audio would disagree"
+        )
+    audio[: min(total, len(spoken.audio))] = spoken.audio[:total]
+    return audio
 
 
 def speech_engine(voice: Voice) -> str:

@@ -35,3 +35,9 @@ def actor_speech(text: str, weights: np.ndarray, engine: str = "festival") -> Sp
     gain = min(10 ** (delivery.energy / 20), 0.95 * 32767 / peak)
     audio = np.clip(np.round(speech.audio * gain), -32768, 32767).astype(np.int16)
     return SpeechResult(audio, speech.sample_rate, speech.phones)
+
+
+def actor_timing(text: str, weights: np.ndarray) -> SpeechResult:
+    """The phones ``actor_speech(text, weights)`` gives, with silence for its audio (festival's
+    timing voice: the delivery's rate changes the timing, its pitch, tilt and energy do not)."""
+    return festival.timing(text, speed=delivery_for(np.asarray(weights, float)).speed)

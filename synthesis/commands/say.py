@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import json
 from pathlib import Path
 
 MODALITIES = ("av", "video", "audio")
@@ -70,7 +71,22 @@ def parse_weights(items: list[str]) -> dict[str, float]:
     return weights
 
 
+def _prestart_festival(voice: Path | None) -> None:
+    """Start festival's processes first thing when the voice speaks with it (the default voice
+    does), so that they load during this command's second of imports rather than after it. The
+    voice is read properly later, and refused there if broken."""
+    try:
+        speech = "festival" if voice is None else json.loads((voice / "voice.json").read_text())["info"]["speech"]
+    except (OSError, ValueError, KeyError, TypeError):
+        return
+    if speech == "festival":
+        from synthesis.frontend import festival
+
+        festival.prestart()
+
+
 def run(args: argparse.Namespace) -> int:
+    _prestart_festival(args.voice)
     from synthesis.actor.corpus import MAX_SIZE, MIN_SIZE
     from synthesis.errors import UsageError
     from synthesis.files import check_output

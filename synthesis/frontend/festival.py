@@ -10,6 +10,11 @@ the process asks for, so the interpreter and the voice load once. Each request w
 a private temporary file and prints the segments on standard output, then a sentinel line; the
 segment times are the HMM engine's own state durations, so phones and audio agree to the sample.
 
+A second resident process speaks with a timing voice (``HtsVoice.timing_only``: the same duration
+model, nothing else to generate): ``timing`` gives a sentence's phones in about a fifth of the
+time that ``speak`` takes, so ``say`` can plan and render the face from them while the first
+process speaks the sentence on the other core.
+
 Festival's phones (the CMU/radio set) are mapped onto the project's inventory, espeak-ng's
 mnemonics (``synthesis.frontend.phones``), with a primary-stress mark on the nucleus of each
 stressed syllable, as espeak-ng writes it; the rest of the pipeline does not know which engine
@@ -29,7 +34,6 @@ from collections import OrderedDict
 from pathlib import Path
 
 import numpy as np
-from scipy.signal import resample_poly
 
 from synthesis.errors import UsageError
 from synthesis.frontend.espeak import Phone, SpeechResult, merge_pauses
@@ -121,9 +125,10 @@ def available() -> bool:
 
 
 class _Festival:
-    """The resident festival process."""
+    """A resident festival process: the full voice (its restyled copies with it), or with
+    ``timing=True`` only the timing voice."""
 
-    def __init__(self):
+    def __init__(self, timing: bool = False):
         if not available():
             raise UsageError(f"festival's voice {VOICE} is not installed: {INSTALL_HINT}")
         self.scratch = Path(tempfile.mkdtemp(prefix="vtts-festival-"))
@@ -141,12 +146,24 @@ class _Festival:
             bufsize=1,
         )
         self.owner = os.getpid()
-        self._send(_DEFINITIONS)
+        self.lock = threading.Lock()  # one request at a time on the pipe
+        # Requests written whose output (up to their sentinel) has not been read yet: the
+        # definitions are written without waiting for festival to load, so a process started
+        # early (``prestart``) loads while its caller does other work.
+        self._unread = 0
+        self._post(_DEFINITIONS)
         self.voice = HtsVoice.load(VOICE_FILE)
         self.styles: dict[HtsStyle, tuple[Path, str]] = {}
+        self.timing = timing
+        if timing:
+            self.timing_voice = (self.scratch / "timing.htsvoice", "vtts_timing")
+            self.timing_voice[0].write_bytes(self.voice.timing_only())
 
     def styled_voice(self, style: HtsStyle) -> tuple[Path, str]:
-        """The voice file and voice name for ``style``, written on first use."""
+        """The voice file and voice name for ``style``, written on first use; the timing voice
+        whatever the style for a timing process (durations do not depend on it)."""
+        if self.timing:
+            return self.timing_voice
         style = style.rounded()
         if style == HtsStyle():
             return VOICE_FILE, VOICE
@@ -156,16 +173,27 @@ class _Festival:
             self.styles[style] = (path, f"vtts_{style.key}")
         return self.styles[style]
 
-    def _send(self, commands: str) -> list[str]:
-        """Write Scheme commands ending in the sentinel's print and return the lines before it."""
-        assert self.process.stdin and self.process.stdout
+    def _post(self, commands: str) -> None:
+        """Write Scheme commands ending in the sentinel's print, without waiting for them."""
+        assert self.process.stdin
         self.process.stdin.write(commands)
         self.process.stdin.flush()
-        lines = []
+        self._unread += 1
+
+    def _send(self, commands: str) -> list[str]:
+        """Write Scheme commands ending in the sentinel's print and return the lines before it
+        (the output of requests posted earlier is read and dropped first)."""
+        assert self.process.stdout
+        self._post(commands)
+        lines: list[str] = []
         for line in self.process.stdout:
             if line.strip() == SENTINEL:
-                return lines
-            lines.append(line)
+                self._unread -= 1
+                if self._unread == 0:
+                    return lines
+                lines = []
+            else:
+                lines.append(line)
         raise RuntimeError("festival ended unexpectedly (its process closed its output)")
 
     def synthesise(self, text: str, speed: float, style: HtsStyle) -> tuple[np.ndarray, int, list[list[str]]]:
@@ -199,8 +227,8 @@ def _scheme_string(text: str) -> str:
     return " ".join(text.split()).replace("\\", "\\\\").replace('"', '\\"')
 
 
-_festival: _Festival | None = None
-_lock = threading.Lock()
+_processes: dict[str, _Festival] = {}  # "speech" and "timing"
+_lock = threading.Lock()  # guards _processes and _recent; each process has its own for its pipe
 # The same sentence in the same delivery is asked for again and again (the demo gives one sentence
 # to four voices; a study's AV and audio stimuli share their speech): the HMM engine is the most
 # expensive step of ``say``, and deterministic, so recent results are kept.
@@ -209,11 +237,69 @@ _recent: OrderedDict[tuple, SpeechResult] = OrderedDict()
 
 
 def _close():
-    if _festival is not None and _festival.owner == os.getpid():
-        _festival.close()
+    for process in _processes.values():
+        if process.owner == os.getpid():
+            process.close()
 
 
 atexit.register(_close)
+
+
+def _resident(role: str) -> _Festival:
+    """The process for ``role``, started on first use (and again in a forked child, which must
+    not share its parent's pipes, or after the process died)."""
+    with _lock:
+        process = _processes.get(role)
+        if process is None or process.process.poll() is not None or process.owner != os.getpid():
+            process = _processes[role] = _Festival(timing=role == "timing")
+        return process
+
+
+def prestart() -> None:
+    """Start both resident processes now, without waiting for them to load (about a quarter of a
+    second each, on the other core), so that the first sentence does not wait for them. Does
+    nothing where festival is not installed: the first request says so."""
+    if available():
+        for role in ("timing", "speech"):
+            _resident(role)
+
+
+def _cached(key: tuple) -> SpeechResult | None:
+    with _lock:
+        if key in _recent:
+            _recent.move_to_end(key)
+            return _recent[key]
+    return None
+
+
+def _remember(key: tuple, result: SpeechResult) -> None:
+    with _lock:
+        _recent[key] = result
+        while len(_recent) > RECENT:
+            _recent.popitem(last=False)
+
+
+def _check_request(text: str, speed: float) -> str:
+    if not text or not text.strip():
+        raise UsageError("the text is empty: give a sentence to speak")
+    if not 0.5 <= speed <= 2:  # NaN fails this too
+        raise ValueError(f"speed={speed} must be within [0.5, 2]")
+    return " ".join(text.split())
+
+
+def _request(role: str, text: str, speed: float, style: HtsStyle) -> tuple[int, int, list[list[str]], np.ndarray]:
+    """(samples at 22050 Hz, the wave's own rate, segments, wave) from the process for ``role``."""
+    process = _resident(role)
+    with process.lock:
+        audio, rate, segments = process.synthesise(text, speed, style)
+    n_samples = -(-len(audio) * SAMPLE_RATE // rate)  # resample_poly's output length, ceil(n * up / down)
+    return n_samples, rate, segments, audio
+
+
+def _pronounceable(phones: list[Phone], text: str) -> list[Phone]:
+    if not any(p.name != "_" for p in phones):
+        raise UsageError(f"nothing in {text[:40]!r} can be pronounced: give words, not only symbols")
+    return phones
 
 
 def speak(text: str, *, speed: float = 1.0, style: HtsStyle | None = None) -> SpeechResult:
@@ -233,32 +319,43 @@ def speak(text: str, *, speed: float = 1.0, style: HtsStyle | None = None) -> Sp
     SpeechResult
         16-bit mono audio at 22050 Hz and the phones covering it, named as espeak-ng names them.
     """
-    global _festival
-    if not text or not text.strip():
-        raise UsageError("the text is empty: give a sentence to speak")
-    if not 0.5 <= speed <= 2:  # NaN fails this too
-        raise ValueError(f"speed={speed} must be within [0.5, 2]")
+    text = _check_request(text, speed)
     style = (style or HtsStyle()).rounded()
-    key = (" ".join(text.split()), round(float(speed), 4), style)
-    with _lock:
-        if key in _recent:
-            _recent.move_to_end(key)
-            return _recent[key]
-        # A forked child (a server's worker) must not share its parent's pipes to the process.
-        if _festival is None or _festival.process.poll() is not None or _festival.owner != os.getpid():
-            _festival = _Festival()
-        audio, rate, segments = _festival.synthesise(text, speed, style)
+    key = (text, round(float(speed), 4), style)
+    cached = _cached(key)
+    if cached is not None:
+        return cached
+    _, rate, segments, audio = _request("speech", text, speed, style)
+    from scipy.signal import resample_poly  # scipy loads in a third of a second: not at import
+
     audio = resample_poly(audio.astype(np.float64), SAMPLE_RATE, rate)
     audio = np.clip(np.round(audio), -32768, 32767).astype(np.int16)
-    phones = _phones(segments, len(audio))
-    if not any(p.name != "_" for p in phones):
-        raise UsageError(f"nothing in {text[:40]!r} can be pronounced: give words, not only symbols")
+    phones = _pronounceable(_phones(segments, len(audio)), text)
     audio.flags.writeable = False  # shared by every caller that asks for the same speech
     result = SpeechResult(audio, SAMPLE_RATE, phones)
-    with _lock:
-        _recent[key] = result
-        while len(_recent) > RECENT:
-            _recent.popitem(last=False)
+    _remember(key, result)
+    return result
+
+
+def timing(text: str, *, speed: float = 1.0) -> SpeechResult:
+    """The phones ``speak`` gives ``text`` at ``speed``, without its speech.
+
+    Returns
+    -------
+    SpeechResult
+        Silence (zeros) as long as ``speak``'s audio, and the same phones to the sample; the
+        style changes the voice's pitch and spectrum, never its timing, so none is asked for.
+    """
+    text = _check_request(text, speed)
+    key = ("timing", text, round(float(speed), 4))
+    cached = _cached(key)
+    if cached is not None:
+        return cached
+    n_samples, _, segments, _ = _request("timing", text, speed, HtsStyle())
+    silence = np.zeros(n_samples, np.int16)
+    silence.flags.writeable = False
+    result = SpeechResult(silence, SAMPLE_RATE, _pronounceable(_phones(segments, n_samples), text))
+    _remember(key, result)
     return result
 
 

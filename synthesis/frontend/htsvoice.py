@@ -17,6 +17,7 @@ and a variance per static coefficient.
 from __future__ import annotations
 
 import re
+import struct
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -132,3 +133,70 @@ class HtsVoice:
             mcp[:, 1] += style.tilt
             out[offset : offset + mcp.size * 4] = mcp.astype("<f4").tobytes()
         return bytes(out)
+
+    def timing_only(self, sample_rate: int = 8000) -> bytes:
+        """A voice file with this voice's duration model and nothing else worth computing.
+
+        Every other stream gets one PDF per state (a flat spectrum of order zero; log-F0
+        unvoiced throughout), no global variance, and the sampling rate drops to
+        ``sample_rate`` with the frame period scaled to keep its length in seconds. The HMM
+        engine draws durations from the duration model alone, so this voice gives the same
+        phone timings to the sample as the full one (``tests/synthesis/frontend``), in about a
+        fifth of the time: ``say`` takes its timings from it and lets the full voice speak
+        while the face is rendered.
+        """
+        fields = self.fields
+        n_states = self._int("NUM_STATES")
+        period = self._int("FRAME_PERIOD") * sample_rate / self._int("SAMPLING_FREQUENCY")
+        if period != int(period):
+            raise ModelFileError(
+                f"{self.source}: frame period {self._int('FRAME_PERIOD')} does not scale to {sample_rate} Hz"
+            )
+        streams = fields["STREAM_TYPE"].split(",")
+        pieces: list[bytes] = []
+        positions: dict[str, str] = {}
+
+        def add(blob: bytes) -> str:
+            start = sum(len(piece) for piece in pieces)
+            pieces.append(blob)
+            return f"{start}-{start + len(blob) - 1}"
+
+        for name in ("DURATION_PDF", "DURATION_TREE"):
+            start, end = self.section(name)
+            positions[name] = add(self.data[start:end])
+        for stream in streams:
+            windows = []
+            for window in fields[f"STREAM_WIN[{stream}]"].split(","):
+                first, last = (int(v) for v in window.split("-"))
+                windows.append(add(self.data[self.base + first : self.base + last + 1]))
+            positions[f"STREAM_WIN[{stream}]"] = ",".join(windows)
+        for stream in streams:
+            n_windows = self._int(f"NUM_WINDOWS[{stream}]")
+            # means, variances and, for a multi-space stream, the voiced weight (0: unvoiced)
+            pdf = [0.0] * n_windows + [1.0] * n_windows + ([0.0] if fields.get(f"IS_MSD[{stream}]") == "1" else [])
+            counts = struct.pack(f"<{n_states}i", *([1] * n_states))
+            positions[f"STREAM_PDF[{stream}]"] = add(counts + np.array(pdf * n_states, "<f4").tobytes())
+        for stream in streams:
+            # One leaf per state: the engine's tree reader takes a name without a question list
+            # as a leaf, numbered by the name's last digits.
+            trees = "".join(f'{{*}}[{k}]\n"{stream.lower()}_s{k}_1"\n\n' for k in range(2, n_states + 2))
+            positions[f"STREAM_TREE[{stream}]"] = add(trees.encode("ascii"))
+        overrides = {"SAMPLING_FREQUENCY": str(sample_rate), "FRAME_PERIOD": str(int(period))}
+        lines = ["[GLOBAL]"]
+        for name in ("HTS_VOICE_VERSION", "SAMPLING_FREQUENCY", "FRAME_PERIOD", "NUM_STATES", "NUM_STREAMS"):
+            lines.append(f"{name}:{overrides.get(name, fields[name])}")
+        for name in ("STREAM_TYPE", "FULLCONTEXT_FORMAT", "FULLCONTEXT_VERSION", "GV_OFF_CONTEXT", "COMMENT"):
+            lines.append(f"{name}:{fields.get(name, '')}")
+        lines.append("[STREAM]")
+        for stream in streams:
+            lines += [
+                f"VECTOR_LENGTH[{stream}]:1",
+                f"IS_MSD[{stream}]:{fields.get(f'IS_MSD[{stream}]', '0')}",
+                f"NUM_WINDOWS[{stream}]:{fields[f'NUM_WINDOWS[{stream}]']}",
+                f"USE_GV[{stream}]:0",
+                f"OPTION[{stream}]:{fields.get(f'OPTION[{stream}]', '')}",
+            ]
+        lines.append("[POSITION]")
+        lines += [f"{name}:{value}" for name, value in positions.items()]
+        lines.append("[DATA]")
+        return ("\n".join(lines) + "\n").encode("ascii") + b"".join(pieces)

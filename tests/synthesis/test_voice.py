@@ -172,3 +172,85 @@ def test_say_builds_the_default_voice_on_first_use(tmp_path):
     )
     assert_usage_error(bad, "VTTS_DEFAULT_SENTENCES_PER_EMOTION='1'")
     assert not (tmp_path / "x.mp4").exists()
+
+
+def decoded_audio(path) -> np.ndarray:
+    """The AAC stream of an MP4 decoded by ffmpeg to 16-bit mono PCM."""
+    import subprocess
+
+    import imageio_ffmpeg
+
+    command = [imageio_ffmpeg.get_ffmpeg_exe(), "-nostdin", "-loglevel", "error", "-i", str(path)]
+    pcm = subprocess.run([*command, "-f", "s16le", "-ac", "1", "-"], check=True, capture_output=True).stdout
+    return np.frombuffer(pcm, np.int16)
+
+
+def test_festival_speaks_while_the_face_is_rendered(small_voice, tmp_path, monkeypatch):
+    """The phones come from festival's timing voice, the speech follows in the background: the
+    face is planned and rendered before the voice has finished, and the clip is the one written
+    when nothing is pending."""
+    import threading
+
+    from synthesis.actor import speech as actor_speech_module
+    from synthesis.frontend import festival
+    from synthesis.output import write_synthesis
+
+    text = "Thick fog rolled over the hills before dawn."
+    synthesizer = Synthesizer(small_voice)
+    ready = synthesizer.synthesize(text, {"tender": 1.0})
+    write_synthesis(ready, tmp_path / "ready.mp4")
+    festival._recent.clear()
+    release, asked = threading.Event(), threading.Event()
+    real = actor_speech_module.actor_speech
+
+    def held_back(*args, **kwargs):
+        asked.set()
+        assert release.wait(30)
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(actor_speech_module, "actor_speech", held_back)
+    pending = synthesizer.synthesize(text, {"tender": 1.0})
+    assert asked.wait(30) and pending.audio_pending
+    np.testing.assert_array_equal(pending.params, ready.params)
+    frames = list(pending.frames())  # rendering does not wait for the voice
+    assert len(frames) == ready.n_frames and pending.audio_pending
+    writer = threading.Thread(target=write_synthesis, args=(pending, tmp_path / "pending.mp4"))
+    writer.start()
+    release.set()
+    writer.join(60)
+    np.testing.assert_array_equal(pending.audio, ready.audio)
+    for name in ("ready.mp4", "pending.mp4"):
+        info = probe(tmp_path / name)
+        assert (info["video_codec"], info["audio_codec"], info["frames"]) == ("h264", "aac", ready.n_frames)
+    np.testing.assert_array_equal(decoded_audio(tmp_path / "pending.mp4"), decoded_audio(tmp_path / "ready.mp4"))
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["pending.mp4", "ready.mp4"]
+
+
+def test_speech_that_disagrees_with_its_timing_is_refused(small_voice, monkeypatch):
+    from synthesis.actor import speech as actor_speech_module
+    from synthesis.frontend.espeak import Phone, SpeechResult
+
+    real = actor_speech_module.actor_timing
+
+    def shifted(text, weights):
+        timed = real(text, weights)
+        first, second = timed.phones[0], timed.phones[1]
+        moved = [Phone(first.name, first.start, first.end + 10, first.word_index)]
+        moved.append(Phone(second.name, second.start + 10, second.end, second.word_index))
+        return SpeechResult(timed.audio, timed.sample_rate, moved + timed.phones[2:])
+
+    monkeypatch.setattr(actor_speech_module, "actor_timing", shifted)
+    result = Synthesizer(small_voice).synthesize("Five brave violinists.", {"happy": 1.0})
+    with pytest.raises(RuntimeError, match="lips and audio would disagree"):
+        _ = result.audio
+
+
+def test_video_only_never_waits_for_the_voice(small_voice, monkeypatch):
+    from synthesis.actor import speech as actor_speech_module
+
+    def refuse(*args, **kwargs):
+        raise AssertionError("video without audio asked for speech")
+
+    monkeypatch.setattr(actor_speech_module, "actor_speech", refuse)
+    result = Synthesizer(small_voice).synthesize("Five brave violinists.", {"sad": 1.0}, durations="model")
+    assert not result.audio_pending and not result.audio.any()

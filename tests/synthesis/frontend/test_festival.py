@@ -103,7 +103,7 @@ def test_refusals():
 
 def test_missing_voice_is_refused_with_the_install_command(monkeypatch, tmp_path):
     monkeypatch.setattr(festival, "VOICE_DIR", tmp_path / "absent")
-    monkeypatch.setattr(festival, "_festival", None)
+    monkeypatch.setattr(festival, "_processes", {})
     monkeypatch.setattr(festival, "_recent", type(festival._recent)())
     with pytest.raises(UsageError, match="apt-get install festival festvox-us-slt-hts"):
         festival.speak("Hello.")
@@ -123,7 +123,7 @@ def test_a_forked_child_gets_a_festival_of_its_own():
         try:
             festival._recent.clear()
             child = festival.speak(text)
-            same = np.array_equal(child.audio, parent.audio) and festival._festival.owner == os.getpid()
+            same = np.array_equal(child.audio, parent.audio) and festival._processes["speech"].owner == os.getpid()
             os.write(write_fd, b"same" if same else b"differ")
             status = 0
         finally:
@@ -135,3 +135,35 @@ def test_a_forked_child_gets_a_festival_of_its_own():
     assert status == 0 and answer == b"same"
     festival._recent.clear()
     np.testing.assert_array_equal(festival.speak(text).audio, parent.audio)
+
+
+@pytest.mark.parametrize("speed", [1.0, 0.8, 1.3])
+def test_the_timing_voice_gives_the_full_voices_phones_to_the_sample(speed):
+    """``timing`` speaks with a voice that keeps only the duration model (a fifth of the time);
+    its phones and length are the full voice's, whatever the style, and its audio is silent."""
+    text = "Please call Stella and ask her to bring these things with her from the store."
+    timed = festival.timing(text, speed=speed)
+    for style in (HtsStyle(), HtsStyle(f0_shift=3.0, f0_range=1.4, tilt=0.2)):
+        spoken = festival.speak(text, speed=speed, style=style)
+        assert timed.phones == spoken.phones
+        assert len(timed.audio) == len(spoken.audio)
+    assert not timed.audio.any() and not timed.audio.flags.writeable
+    assert festival.timing(text, speed=speed) is timed  # kept, as speech is
+
+
+def test_the_timing_voice_file_keeps_the_duration_model_and_drops_the_rest():
+    from synthesis.frontend.htsvoice import HtsVoice
+
+    full = HtsVoice.load(festival.VOICE_FILE)
+    timing = HtsVoice(full.timing_only(), festival.VOICE_FILE)
+    for name in ("DURATION_PDF", "DURATION_TREE"):
+        a, b = full.section(name)
+        c, d = timing.section(name)
+        assert full.data[a:b] == timing.data[c:d]
+    assert int(timing.fields["FRAME_PERIOD"]) / int(timing.fields["SAMPLING_FREQUENCY"]) == pytest.approx(
+        int(full.fields["FRAME_PERIOD"]) / int(full.fields["SAMPLING_FREQUENCY"])
+    )
+    _, lf0 = timing.pdfs("LF0")
+    assert lf0.shape == (int(full.fields["NUM_STATES"]), 7) and (lf0[:, -1] == 0).all()  # unvoiced
+    assert timing.fields["USE_GV[MCP]"] == "0" and "GV_PDF[MCP]" not in timing.fields
+    assert len(timing.data) < 0.2 * len(full.data)
