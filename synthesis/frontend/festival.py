@@ -292,7 +292,7 @@ def _request(role: str, text: str, speed: float, style: HtsStyle) -> tuple[int, 
     process = _resident(role)
     with process.lock:
         audio, rate, segments = process.synthesise(text, speed, style)
-    n_samples = -(-len(audio) * SAMPLE_RATE // rate)  # resample_poly's output length, ceil(n * up / down)
+    n_samples = resampled_length(len(audio), rate, SAMPLE_RATE)
     return n_samples, rate, segments, audio
 
 
@@ -326,10 +326,7 @@ def speak(text: str, *, speed: float = 1.0, style: HtsStyle | None = None) -> Sp
     if cached is not None:
         return cached
     _, rate, segments, audio = _request("speech", text, speed, style)
-    from scipy.signal import resample_poly  # scipy loads in a third of a second: not at import
-
-    audio = resample_poly(audio.astype(np.float64), SAMPLE_RATE, rate)
-    audio = np.clip(np.round(audio), -32768, 32767).astype(np.int16)
+    audio = band_limited_resample(audio, rate, SAMPLE_RATE)
     phones = _pronounceable(_phones(segments, len(audio)), text)
     audio.flags.writeable = False  # shared by every caller that asks for the same speech
     result = SpeechResult(audio, SAMPLE_RATE, phones)
@@ -357,6 +354,35 @@ def timing(text: str, *, speed: float = 1.0) -> SpeechResult:
     result = SpeechResult(silence, SAMPLE_RATE, _pronounceable(_phones(segments, n_samples), text))
     _remember(key, result)
     return result
+
+
+def resampled_length(n_samples: int, rate: int, target: int) -> int:
+    """Samples that ``n_samples`` at ``rate`` become at ``target``: ceil(n * target / rate)."""
+    return -(-n_samples * target // rate)
+
+
+def band_limited_resample(audio: np.ndarray, rate: int, target: int) -> np.ndarray:
+    """``audio`` (ndarray of shape (n,), int16) at ``target`` Hz instead of ``rate``, by cutting or
+    padding its spectrum (ideal band limiting; an utterance starts and ends in silence, so the
+    transform's periodic ends do not show).
+
+    numpy's FFT rather than scipy's polyphase filter: importing ``scipy.signal`` takes over half a
+    second, and it would happen in the thread that speaks while ``say`` renders, taking the
+    interpreter's lock from the renderer.
+
+    Returns
+    -------
+    ndarray of shape (resampled_length(n, rate, target),), int16
+    """
+    n_out = resampled_length(len(audio), rate, target)
+    spectrum = np.fft.rfft(audio.astype(np.float64))
+    bins = n_out // 2 + 1
+    kept = np.zeros(bins, complex)
+    kept[: min(bins, len(spectrum))] = spectrum[:bins]
+    if n_out % 2 == 0 and bins <= len(spectrum):
+        kept[-1] = 0  # the new Nyquist frequency: no real signal can carry a phase there
+    resampled = np.fft.irfft(kept, n_out) * (n_out / max(len(audio), 1))
+    return np.clip(np.round(resampled), -32768, 32767).astype(np.int16)
 
 
 def _phones(segments: list[list[str]], n_samples: int) -> list[Phone]:

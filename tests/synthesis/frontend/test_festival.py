@@ -167,3 +167,23 @@ def test_the_timing_voice_file_keeps_the_duration_model_and_drops_the_rest():
     assert lf0.shape == (int(full.fields["NUM_STATES"]), 7) and (lf0[:, -1] == 0).all()  # unvoiced
     assert timing.fields["USE_GV[MCP]"] == "0" and "GV_PDF[MCP]" not in timing.fields
     assert len(timing.data) < 0.2 * len(full.data)
+
+
+def test_band_limited_resample_keeps_tones_below_the_new_nyquist_and_drops_those_above():
+    """Known answers: a 1 kHz tone at 32 kHz is the same tone at 22.05 kHz (against the exact
+    sine, and against scipy's polyphase resampler as an independent computation); a 14 kHz tone,
+    above the new Nyquist frequency (11.025 kHz), is removed rather than folded down."""
+    from scipy.signal import resample_poly
+
+    rate, target = 32000, 22050
+    t = np.arange(rate) / rate  # one second
+    tone = np.round(10000 * np.sin(2 * np.pi * 1000 * t)).astype(np.int16)
+    out = festival.band_limited_resample(tone, rate, target)
+    assert len(out) == festival.resampled_length(len(tone), rate, target) == 22050
+    exact = 10000 * np.sin(2 * np.pi * 1000 * np.arange(target) / target)
+    assert np.abs(out - exact).max() <= 2
+    reference = resample_poly(tone.astype(float), 441, 640)
+    assert np.abs(out[500:-500] - reference[500:-500]).max() < 40  # 0.4% of the amplitude
+    high = np.round(10000 * np.sin(2 * np.pi * 14000 * t)).astype(np.int16)
+    assert np.abs(festival.band_limited_resample(high, rate, target)).max() <= 2
+    assert festival.resampled_length(1001, rate, target) == 690  # ceil(1001 * 22050 / 32000)
