@@ -5,6 +5,7 @@ from __future__ import annotations
 from django.shortcuts import get_object_or_404, render
 from django.views.decorators.http import require_safe
 
+from evalsite.participation.briefing import briefing
 from evalsite.studies.models import Study
 from evalsite.tasks import kind_of
 
@@ -21,7 +22,8 @@ def participant_from_query(query) -> tuple[str, dict]:
 
 @require_safe
 def study_page(request, slug: str):
-    """Consent, instructions with a practice item, the tasks and the completion code."""
+    """Consent, instructions (with what the study holds: ``briefing``), the tasks and the
+    completion code."""
     study = get_object_or_404(Study, slug=slug)
     participant, platform = participant_from_query(request.GET)
     kind = kind_of(study)
@@ -35,5 +37,11 @@ def study_page(request, slug: str):
     return render(
         request,
         "participation/study.html",
-        {"study": study, "kind": kind, "config": config, "open": study.accepts_participants},
+        {
+            "study": study,
+            "kind": kind,
+            "config": config,
+            "open": study.accepts_participants,
+            "briefing": briefing(study),
+        },
     )

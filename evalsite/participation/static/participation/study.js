@@ -20,6 +20,9 @@
     }
     return key;
   }
+  // A phone or tablet without a keyboard: key hints would only take room.
+  const touchOnly = window.matchMedia("(hover: none) and (pointer: coarse)").matches;
+  if (touchOnly) document.documentElement.classList.add("touch");
   let participant = config.participant;
   let token = null;
   let current = null; // {item, shownAt, played: {slot: seconds}, ended: Set}
@@ -37,6 +40,76 @@
 
   function status(text) {
     $("status").textContent = text || "";
+  }
+
+  // A problem stays on the page, with what to do about it, until the participant acts on it: a
+  // later hint ("You can answer now.") must not replace it, or the participant clicks and
+  // nothing seems to happen.
+  function problem(message, actions) {
+    $("problem-text").textContent = message;
+    $("problem-actions").replaceChildren(
+      ...actions.map(([label, act]) => {
+        const button = document.createElement("button");
+        button.type = "button";
+        button.textContent = label;
+        button.addEventListener("click", () => {
+          clearProblem();
+          act();
+        });
+        return button;
+      }),
+    );
+    $("problem").hidden = false;
+    status(""); // a hint beside the problem ("You can answer now.") would contradict it
+    $("problem").scrollIntoView({ block: "nearest" });
+  }
+
+  function clearProblem() {
+    $("problem").hidden = true;
+    $("problem-text").textContent = "";
+    $("problem-actions").replaceChildren();
+  }
+
+  const reload = () => window.location.reload();
+
+  // What the participant can do about each refusal the API gives (docs/participant-api.md);
+  // `retry` repeats the request that failed. Every entry offers a way forward.
+  function explain(result, retry) {
+    const data = result.data || {};
+    const message = data.message || "Something went wrong.";
+    const onward = ["Continue", () => next()];
+    switch (data.error) {
+      case "not_watched":
+        return problem("Please play the clip to the end, without skipping, before you answer.", [
+          ["Play again from the start", () => replayCurrent()],
+        ]);
+      case "answered_too_soon":
+        return problem("That was quicker than the clip lasts. Please take a moment, then answer again.", [
+          ["Answer again", () => unlockWhenWatched()],
+        ]);
+      case "already_answered":
+      case "out_of_order":
+      case "item_not_assigned":
+        return problem("The study has moved on, perhaps in another tab or window: this item is already answered or no longer yours.", [onward]);
+      case "reservation_expired":
+        return problem("You were away for a while, so this item went to someone else. You can go on with the next one.", [onward]);
+      case "session_finished":
+        return problem("This session has already ended, perhaps in another tab or window.", [["Show my code", () => complete()]]);
+      case "unknown_session":
+        return problem("This page's session is not known to the study any more.", [["Start again", () => {
+          localStorage.removeItem(storageKey(participant));
+          reload();
+        }]]);
+      case "rate_limited":
+        return problem("The study is busy. Please wait half a minute, then try again.", [["Try again", retry]]);
+      case "offline":
+        return problem(message, [["Try again", retry], ["Reload the page", reload]]);
+      default:
+        if (result.status >= 500 || result.status === 0 || data.error === "bad_response") {
+          return problem("The study's server had a problem; your progress is kept.", [["Try again", retry], ["Reload the page", reload]]);
+        }
+        return problem(message, [["Try again", retry], ["Reload the page", reload]]);
+    }
   }
 
   const sleep = (ms) => new Promise((resolve) => setTimeout(resolve, ms));
@@ -119,9 +192,12 @@
         if (resumeCode) status("That resume code does not match this participant's session; please check it.");
         return;
       }
-      status(result.data.message || "Something went wrong; please try again.");
+      const closed = ["study_closed", "study_full", "already_participated"].includes(result.data.error);
+      if (closed) problem(result.data.message, [["Reload the page", reload]]);
+      else explain(result, () => start(consent, resumeCode));
       return;
     }
+    clearProblem();
     token = result.data.session;
     if (result.data.resume_code) {
       $("resume-code").textContent = result.data.resume_code;
@@ -164,7 +240,23 @@
   function unlockWhenWatched() {
     const watched = current.item.stimuli.every((s) => current.ended.has(s.slot));
     for (const button of $("choices").querySelectorAll("button")) button.disabled = !watched;
-    if (watched) status("You can answer now.");
+    if (watched && $("problem").hidden) status("You can answer now.");
+  }
+
+  // After a refusal for a clip not watched through: every clip of the item plays again from the
+  // start, and the answers lock until it has.
+  function replayCurrent() {
+    if (!current) return;
+    current.ended.clear();
+    current.played = {};
+    unlockWhenWatched();
+    for (const media of $("stimuli").querySelectorAll("video, audio")) {
+      media.controls = true;
+      media.currentTime = 0;
+    }
+    const first = $("stimuli").querySelector("video, audio");
+    if (first) first.play().catch(() => {});
+    status("Play the clip" + (current.item.stimuli.length > 1 ? "s" : "") + " to the end to unlock the answers.");
   }
 
   function mediaElement(stimulus) {
@@ -188,6 +280,10 @@
     media.addEventListener("seeked", () => {
       last = media.currentTime;
     });
+    // Each clip is rated as it was made: at its own speed (the browser's menu offers others).
+    media.addEventListener("ratechange", () => {
+      if (media.playbackRate !== 1) media.playbackRate = 1;
+    });
     media.addEventListener("ended", () => {
       current.ended.add(stimulus.slot);
       if (!config.allowReplay) media.controls = false;
@@ -196,7 +292,7 @@
     media.addEventListener("error", () => {
       const error = media.error;
       logEvent(stimulus.slot, "error", error ? `code ${error.code}: ${error.message || ""}` : "unknown");
-      status("This clip could not be played. Please reload the page; your progress is kept.");
+      problem("This clip could not be played. Reloading the page usually helps; your progress is kept.", [["Reload the page", reload]]);
     });
     media.addEventListener("stalled", () => logEvent(stimulus.slot, "stalled", ""));
     const caption = document.createElement("figcaption");
@@ -227,7 +323,8 @@
         button.innerHTML = `<kbd></kbd><span></span>`;
         button.querySelector("kbd").textContent = choice.key;
         button.querySelector("span").textContent = choice.label;
-        button.setAttribute("aria-keyshortcuts", choice.key);
+        button.dataset.key = choice.key;
+        if (!touchOnly) button.setAttribute("aria-keyshortcuts", choice.key);
         button.addEventListener("click", () => answer(choice.value));
         return button;
       }),
@@ -240,17 +337,24 @@
 
   async function next() {
     const result = await call("GET", `/sessions/${token}/next`);
-    if (result.ok) proceed(result.data);
-    else status(result.data.message);
+    if (result.ok) {
+      clearProblem();
+      proceed(result.data);
+    } else explain(result, next);
+  }
+
+  async function complete() {
+    const done = await call("POST", `/sessions/${token}/complete`);
+    if (done.ok) finish(done.data.completion_code, done.data.redirect_url, done.data.outcome);
+    else if (done.data.error === "not_finished") next();
+    else explain(done, complete);
   }
 
   // Show what `next` answered (a recorded answer carries the same, so no request is needed).
   async function proceed(shown) {
     setProgress(shown.progress);
     if (shown.item === null) {
-      const done = await call("POST", `/sessions/${token}/complete`);
-      if (done.ok) finish(done.data.completion_code, done.data.redirect_url, done.data.outcome);
-      else status(done.data.message);
+      complete();
       return;
     }
     render(shown.item);
@@ -272,23 +376,33 @@
     });
     sending = false;
     if (result.ok) {
+      clearProblem();
       proceed(result.data.next);
-    } else if (result.data.error === "reservation_expired" || result.data.error === "already_answered") {
-      next();
     } else {
-      status(result.data.message);
-      unlockWhenWatched();
+      // The answers stay locked until the participant acts on the problem.
+      explain(result, () => {
+        unlockWhenWatched();
+        answer(value);
+      });
     }
   }
 
-  document.addEventListener("keydown", (event) => {
-    if ($("task").hidden || event.altKey || event.ctrlKey || event.metaKey) return;
-    const button = [...$("choices").querySelectorAll("button")].find((b) => b.querySelector("kbd").textContent === event.key);
-    if (button && !button.disabled) {
-      event.preventDefault();
-      answer(button.dataset.value);
-    }
-  });
+  // Keys answer whatever has the focus: the capture phase sees a key before a focused player
+  // (whose own controls would otherwise take it after its play button is clicked).
+  window.addEventListener(
+    "keydown",
+    (event) => {
+      if ($("task").hidden || event.altKey || event.ctrlKey || event.metaKey) return;
+      if (event.target instanceof HTMLInputElement) return;
+      const button = [...$("choices").querySelectorAll("button")].find((b) => b.dataset.key === event.key);
+      if (button) {
+        event.preventDefault();
+        event.stopPropagation();
+        if (!button.disabled && $("problem").hidden) answer(button.dataset.value);
+      }
+    },
+    true,
+  );
 
   function begin() {
     const saved = localStorage.getItem(storageKey(participant));

@@ -1,0 +1,205 @@
+"""A participant is never stranded, in Chromium on a desktop and a phone: every refusal the page
+can meet stays on screen with a way forward, keys answer whatever has the focus, the 1-5 scale
+fits one row of a phone, clips play at their own speed, and a stale tab is told the study moved
+on (issue 21, items 5-7 and 10)."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from evalsite.participation.models import Response
+from tests.e2e.participant import play_all, wait_for_new_item, wait_until_answerable
+from tests.evalsite.factories import add_stimuli, create_study
+
+pytestmark = [pytest.mark.browser, pytest.mark.django_db(transaction=True)]
+
+DESKTOP = {"viewport": {"width": 1280, "height": 800}}
+PHONE = {"viewport": {"width": 390, "height": 844}, "is_mobile": True, "has_touch": True, "device_scale_factor": 2}
+
+
+@pytest.fixture(params=["desktop", "phone"])
+def device(request, browser):
+    context = browser.new_context(bypass_csp=True, **(DESKTOP if request.param == "desktop" else PHONE))
+    yield request.param, context
+    context.close()
+
+
+def realism_study(clip_library, sentences=("s1", "s2"), seconds=1.0):
+    add_stimuli(clip_library, systems=["full"], sentences=list(sentences), emotions=["sad"], seconds=seconds)
+    return create_study(
+        kind="realism", title="How real?", systems=["full"], sentences=list(sentences), emotions=["sad"]
+    )
+
+
+def enter(page, live_server, study, pid):
+    page.goto(f"{live_server.url}/s/{study.slug}/?participant={pid}")
+    page.click("#consent-yes")
+    page.wait_for_selector("#instructions:not([hidden])")
+    page.click("#start")
+    page.wait_for_selector("#task:not([hidden])")
+    page.wait_for_function("document.querySelectorAll('#choices button').length == 5")
+
+
+def problem_actions(page) -> list[str]:
+    page.wait_for_selector("#problem:not([hidden])")
+    return page.locator("#problem-actions button").all_inner_texts()
+
+
+def test_a_clip_skipped_through_is_refused_and_the_message_stays_until_the_participant_acts(
+    device, live_server, clip_library, media_root, screenshot_dir
+):
+    name, context = device
+    page = context.new_page()
+    # A clip long enough that a jump to its end is a skip (the page counts steps under 1 s).
+    enter(page, live_server, realism_study(clip_library, seconds=2.5), pid=f"skipper-{name}")
+    page.wait_for_timeout(2700)  # longer than the clip: the refusal is for skipping, not speed
+    page.evaluate(
+        "document.querySelectorAll('#stimuli video').forEach(m => { m.currentTime = m.duration - 0.05; m.play(); })"
+    )
+    wait_until_answerable(page)
+    page.locator("#choices button[data-value='3']").click()
+    assert problem_actions(page) == ["Play again from the start"]
+    assert "to the end" in page.locator("#problem-text").inner_text()
+    page.wait_for_timeout(1500)  # nothing replaces it: no "You can answer now." over the refusal
+    assert page.locator("#problem").is_visible()
+    assert page.locator("#status").inner_text() == ""  # no hint that contradicts it
+    assert all(page.locator("#choices button").nth(i).is_disabled() for i in range(5))
+    page.screenshot(path=str(screenshot_dir / f"problem-not-watched-{name}.png"), full_page=True)
+    assert Response.objects.count() == 0
+    page.click("#problem-actions button")
+    assert page.locator("#problem").is_hidden()
+    wait_until_answerable(page, timeout=10000)  # the clip played again from the start
+    page.locator("#choices button[data-value='3']").click()
+    page.wait_for_function("document.querySelector('.progress-text').textContent.startsWith('1 of')")
+    assert list(Response.objects.values_list("answer", flat=True)) == ["3"]
+
+
+def test_keys_answer_after_the_players_own_controls_were_used(page, live_server, clip_library, media_root):
+    enter(page, live_server, realism_study(clip_library), pid="keys")
+    play_all(page)
+    wait_until_answerable(page)
+    page.locator("#stimuli video").focus()  # as after clicking the player's play button
+    assert page.evaluate("document.activeElement.tagName") == "VIDEO"
+    page.keyboard.press("4")
+    page.wait_for_function("document.querySelector('.progress-text').textContent.startsWith('1 of')")
+    assert list(Response.objects.values_list("answer", flat=True)) == ["4"]
+
+
+@pytest.mark.parametrize("width", [360, 390])
+def test_a_phone_shows_the_scale_in_one_row_without_key_hints(
+    browser, live_server, clip_library, media_root, screenshot_dir, width
+):
+    context = browser.new_context(bypass_csp=True, **{**PHONE, "viewport": {"width": width, "height": 760}})
+    page = context.new_page()
+    enter(page, live_server, realism_study(clip_library), pid=f"phone-{width}")
+    boxes = [page.locator("#choices button").nth(i).bounding_box() for i in range(5)]
+    assert max(b["y"] for b in boxes) - min(b["y"] for b in boxes) < 2  # one row
+    assert min(b["x"] for b in boxes) >= 0 and max(b["x"] + b["width"] for b in boxes) <= width
+    assert all(b["height"] >= 40 for b in boxes)  # still a finger's target
+    assert page.locator("#choices kbd").first.is_hidden()
+    assert page.locator("#choices button").first.get_attribute("aria-keyshortcuts") is None
+    page.screenshot(path=str(screenshot_dir / f"task-realism-phone-{width}.png"), full_page=True)
+    context.close()
+
+
+def test_clips_play_at_their_own_speed(page, live_server, clip_library, media_root):
+    enter(page, live_server, realism_study(clip_library), pid="fast")
+    page.evaluate("document.querySelector('#stimuli video').playbackRate = 2")
+    page.wait_for_function("document.querySelector('#stimuli video').playbackRate === 1")
+
+
+def test_a_stale_tab_is_told_the_study_moved_on(browser, live_server, clip_library, media_root):
+    context = browser.new_context(bypass_csp=True, **DESKTOP)  # two tabs share the browser's storage
+    first, second = context.new_page(), context.new_page()
+    study = realism_study(clip_library)
+    enter(first, live_server, study, pid="two-tabs")
+    second.goto(f"{live_server.url}/s/{study.slug}/?participant=two-tabs")
+    second.wait_for_selector("#task:not([hidden])")
+    stale = second.locator("#task").get_attribute("data-item")
+    assert stale == first.locator("#task").get_attribute("data-item")
+    for page in (first, second):
+        play_all(page)
+        wait_until_answerable(page)
+    first.keyboard.press("2")
+    wait_for_new_item(first, stale)
+    second.locator("#choices button[data-value='5']").click()
+    assert problem_actions(second) == ["Continue"]
+    assert "moved on" in second.locator("#problem-text").inner_text()
+    second.click("#problem-actions button")
+    assert wait_for_new_item(second, stale) == first.locator("#task").get_attribute("data-item")
+    assert list(Response.objects.values_list("answer", flat=True)) == ["2"]  # the first answer stands
+    context.close()
+
+
+# Every refusal the participant API gives on an answer or on start (docs/participant-api.md), and
+# what the page must offer: the first action's label.
+ANSWER_REFUSALS = [
+    (409, "not_watched", "Play again from the start"),
+    (409, "answered_too_soon", "Answer again"),
+    (409, "already_answered", "Continue"),
+    (409, "out_of_order", "Continue"),
+    (409, "item_not_assigned", "Continue"),
+    (409, "reservation_expired", "Continue"),
+    (409, "session_finished", "Show my code"),
+    (409, "invalid_answer", "Try again"),
+    (400, "invalid_played", "Try again"),
+    (400, "malformed_json", "Try again"),
+    (404, "unknown_session", "Start again"),
+    (429, "rate_limited", "Try again"),
+    (413, "payload_too_large", "Try again"),
+    (500, "internal", "Try again"),
+]
+
+
+def refusal(status: int, code: str):
+    """A route handler that answers as the API refuses: ``status`` with its JSON error body."""
+    body = json.dumps({"error": code, "message": f"refused: {code}"})
+    return lambda route: route.fulfill(status=status, body=body, content_type="application/json")
+
+
+def test_every_refusal_of_an_answer_is_shown_with_a_way_forward(page, live_server, clip_library, media_root):
+    enter(page, live_server, realism_study(clip_library), pid="refused")
+    play_all(page)
+    wait_until_answerable(page)
+    for status, code, action in ANSWER_REFUSALS:
+        page.route("**/api/v1/sessions/*/responses", refusal(status, code))
+        page.evaluate("document.querySelectorAll('#choices button').forEach(b => b.disabled = false)")
+        page.locator("#choices button[data-value='1']").click()
+        actions = problem_actions(page)
+        assert actions[0] == action, code
+        assert page.locator("#problem-text").inner_text().strip(), code
+        assert page.locator("#problem-actions button").first.is_enabled(), code
+        page.unroute("**/api/v1/sessions/*/responses")
+        page.evaluate("document.querySelector('#problem').hidden = true")
+    assert Response.objects.count() == 0
+    # And "Try again" after a server error sends the answer again, for real this time.
+    page.route("**/api/v1/sessions/*/responses", refusal(500, "internal"))
+    page.evaluate("document.querySelectorAll('#choices button').forEach(b => b.disabled = false)")
+    page.locator("#choices button[data-value='4']").click()
+    assert problem_actions(page) == ["Try again", "Reload the page"]
+    page.unroute("**/api/v1/sessions/*/responses")
+    page.click("#problem-actions button >> text=Try again")
+    page.wait_for_function("document.querySelector('.progress-text').textContent.startsWith('1 of')")
+    assert list(Response.objects.values_list("answer", flat=True)) == ["4"]
+
+
+@pytest.mark.parametrize(
+    ("status", "code"),
+    [
+        (409, "study_closed"),
+        (409, "study_full"),
+        (409, "already_participated"),
+        (429, "rate_limited"),
+        (400, "invalid_platform"),
+    ],
+)
+def test_a_refused_start_is_shown_with_a_way_forward(page, live_server, clip_library, media_root, status, code):
+    study = realism_study(clip_library, sentences=("s1",))
+    page.route("**/api/v1/studies/*/sessions", refusal(status, code))
+    page.goto(f"{live_server.url}/s/{study.slug}/?participant=refused-start")
+    page.click("#consent-yes")
+    actions = problem_actions(page)
+    assert actions and page.locator("#problem-actions button").first.is_enabled()
+    assert page.locator("#problem-text").inner_text().strip()
