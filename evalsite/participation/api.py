@@ -106,7 +106,7 @@ def sessions_create(request, body, slug):
         payload["resume_code"] = resume.resume_code(session.token)
     else:
         completion = services.completion_for(session)
-        payload.update(completion_code=completion.code, redirect_url=completion.redirect_url)
+        payload.update(completion_code=completion.code, redirect_url=completion.redirect_url, outcome=completion.status)
     return JsonResponse(payload, status=200 if start.resumed else 201)
 
 

@@ -192,11 +192,15 @@ def openapi_document() -> dict:
                                     "resume_code": {"type": "string"},
                                     "completion_code": {"type": "string"},
                                     "redirect_url": {"type": "string"},
+                                    "outcome": {"enum": ["completed", "failed_attention", "expired", "no_consent"]},
                                 },
                             },
                             "session started (without consent: finished at once, with the no-consent code)",
                         ),
-                        "200": {"description": "an unfinished session resumed (same body)"},
+                        "200": {
+                            "description": "an unfinished session resumed, or a finished one's code given again "
+                            "to its participant (same body)"
+                        },
                         **_errors(400, 404, 405, 409, 413, 415, 429),
                     },
                 }

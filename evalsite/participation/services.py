@@ -101,13 +101,22 @@ def session_start(
             existing.delete()  # a decline holds nothing (no items, no answers): consent replaces it
             existing = None
         if existing is not None:
+            prolific = study.platform == Study.Platform.PROLIFIC
+            proven = resume.may_resume(
+                existing, key=browser_key, code=resume_code, platform=platform, prolific=prolific
+            )
             if not existing.is_active:
+                # A finished participant back with proof gets their code again (a lost code or
+                # redirect must not cost them their reward); without proof, nothing.
+                if proven:
+                    return SessionStart(existing, resumed=True)
                 raise Conflict(
-                    f"participant {participant_id!r} has already taken part in this study",
+                    f"participant {participant_id!r} has already taken part in this study; to see the "
+                    "completion code again, open the study in the browser you took part in, or enter "
+                    "the resume code shown at the top of its page",
                     code="already_participated",
                 )
-            prolific = study.platform == Study.Platform.PROLIFIC
-            if not resume.may_resume(existing, key=browser_key, code=resume_code, platform=platform, prolific=prolific):
+            if not proven:
                 raise Conflict(
                     "this participant has a session open in another browser: continue it there, or enter "
                     "the resume code shown on that page",

@@ -203,3 +203,64 @@ def test_a_refused_start_is_shown_with_a_way_forward(page, live_server, clip_lib
     actions = problem_actions(page)
     assert actions and page.locator("#problem-actions button").first.is_enabled()
     assert page.locator("#problem-text").inner_text().strip()
+
+
+def test_a_finished_participant_who_comes_back_sees_their_code_again(browser, live_server, clip_library, media_root):
+    add_stimuli(clip_library, systems=["full"], sentences=["s1"], emotions=["sad"], seconds=1.0)
+    study = create_study(
+        kind="realism",
+        systems=["full"],
+        sentences=["s1"],
+        emotions=["sad"],
+        platform="generic",
+        completion_url=f"{live_server.url}/healthz?code={{code}}",
+    )
+    context = browser.new_context(bypass_csp=True, **DESKTOP)
+    page = context.new_page()
+    enter(page, live_server, study, pid="returner")
+    play_all(page)
+    wait_until_answerable(page)
+    page.keyboard.press("3")
+    page.wait_for_url(f"{live_server.url}/healthz?code=C-DONE", timeout=10000)
+    # The link again, in the same browser: the code and the redirect, not the consent page.
+    page.goto(f"{live_server.url}/s/{study.slug}/?participant=returner")
+    page.wait_for_selector("#done:not([hidden])")
+    assert page.locator("#completion-code").inner_text() == "C-DONE"
+    assert page.locator("#consent").is_hidden() and page.locator("#problem").is_hidden()
+    assert page.locator("#redirect-link").get_attribute("href") == f"{live_server.url}/healthz?code=C-DONE"
+    # Another browser has only the id: it is told how to get the code, and the resume code does it.
+    other = browser.new_context(bypass_csp=True, **PHONE).new_page()
+    other.goto(f"{live_server.url}/s/{study.slug}/?participant=returner")
+    other.click("#consent-yes")
+    assert problem_actions(other) == ["Enter my resume code"]
+    assert "resume code" in other.locator("#problem-text").inner_text()
+    other.click("#problem-actions button")
+    from evalsite.participation import resume
+    from evalsite.participation.models import Session
+
+    other.fill("#resume-input", resume.resume_code(Session.objects.get(participant_id="returner").token))
+    other.click("#resume-form button")
+    other.wait_for_selector("#done:not([hidden])")
+    assert other.locator("#completion-code").inner_text() == "C-DONE"
+    assert Session.objects.filter(participant_id="returner").count() == 1
+    other.context.close()
+    context.close()
+
+
+def test_failed_checks_end_on_a_page_of_their_own(page, live_server, clip_library, media_root, screenshot_dir):
+    """The server's outcome (tested in tests/evalsite) is given here at the boundary, to see the
+    page the participant gets for it."""
+    enter(page, live_server, realism_study(clip_library, sentences=("s1",)), pid="careless")
+    body = json.dumps({"completion_code": "C-FAIL", "redirect_url": "", "outcome": "failed_attention"})
+    page.route(
+        "**/api/v1/sessions/*/complete",
+        lambda route: route.fulfill(status=200, body=body, content_type="application/json"),
+    )
+    play_all(page)
+    wait_until_answerable(page)
+    page.keyboard.press("2")
+    page.wait_for_selector("#done:not([hidden])")
+    assert page.locator("#done-heading").inner_text() == "Your answers cannot be used"
+    assert "done-other" in page.locator("#done").get_attribute("class")
+    assert page.locator("#completion-code").inner_text() == "C-FAIL"
+    page.screenshot(path=str(screenshot_dir / "done-failed-attention.png"), full_page=True)

@@ -69,10 +69,22 @@ def test_declining_with_someones_id_does_not_lock_them_out(client, study):
 
 
 def test_a_finished_session_is_still_not_started_twice(client, study):
-    token = _start(client, study, browser_key="k").json()["session"]
-    Session.objects.filter(token=token).update(status=Session.Status.COMPLETED)
-    answer = _start(client, study, browser_key="k")
+    """Its participant, back with proof, is given their code again (the same session, nothing new);
+    anyone else with the id alone gets nothing."""
+    started = _start(client, study, browser_key="k").json()
+    Session.objects.filter(token=started["session"]).update(status=Session.Status.COMPLETED)
+    answer = _start(client, study, browser_key="other")
     assert answer.status_code == 409 and answer.json()["error"] == "already_participated"
+    assert "resume code" in answer.json()["message"]
+    for proof in ({"browser_key": "k"}, {"browser_key": "other", "resume_code": started["resume_code"].lower()}):
+        again = _start(client, study, **proof)
+        assert again.status_code == 200, again.json()
+        body = again.json()
+        assert body["session"] == started["session"] and body["resumed"] is True
+        assert (body["completion_code"], body["outcome"]) == (study.code_completed, "completed")
+        assert "resume_code" not in body
+    assert Session.objects.filter(study=study).count() == 1
+    assert Session.objects.get(token=started["session"]).status == Session.Status.COMPLETED
 
 
 @pytest.mark.parametrize("field", ["browser_key", "resume_code"])

@@ -159,12 +159,16 @@
   const OUTCOMES = {
     expired: ["Your places were given to others",
       "You were away longer than the study holds a place, and every item you had went to other participants before you answered one. Please return the study on your platform with this code."],
-    failed_attention: ["Thank you for your time",
-      "Some of the check items were not answered as they asked, so your answers cannot be used."],
+    failed_attention: ["Your answers cannot be used",
+      "Some of the check items were not answered as they asked, so this study cannot use your answers. Please give this code on your platform, as its study page asks."],
   };
 
   function finish(code, redirectUrl, outcome) {
-    localStorage.removeItem(storageKey(participant));
+    // The token stays: the participant who opens the link again is shown this page again (the
+    // server checks the browser's key and gives the code), not the consent. A decline keeps
+    // nothing, so that coming back asks for consent again rather than taking it as given.
+    if (outcome === "no_consent") localStorage.removeItem(storageKey(participant));
+    else localStorage.setItem(storageKey(participant), token);
     $("resume-note").hidden = true;
     const told = OUTCOMES[outcome];
     if (told) {
@@ -172,7 +176,11 @@
       $("outcome-note").textContent = told[1];
       $("outcome-note").hidden = false;
     }
+    // Failed checks and lapsed places are not a normal finish, and should not look like one.
+    $("done").classList.toggle("done-other", Boolean(told));
     $("completion-code").textContent = code;
+    status("");
+    clearProblem();
     show("done");
     if (redirectUrl) {
       $("redirect-link").href = redirectUrl;
@@ -192,9 +200,12 @@
         if (resumeCode) status("That resume code does not match this participant's session; please check it.");
         return;
       }
-      const closed = ["study_closed", "study_full", "already_participated"].includes(result.data.error);
-      if (closed) problem(result.data.message, [["Reload the page", reload]]);
-      else explain(result, () => start(consent, resumeCode));
+      if (result.data.error === "already_participated") {
+        // Finished in another browser: its resume code brings the completion code here.
+        problem(result.data.message, [["Enter my resume code", () => show("elsewhere")]]);
+      } else if (["study_closed", "study_full"].includes(result.data.error)) {
+        problem(result.data.message, [["Reload the page", reload]]);
+      } else explain(result, () => start(consent, resumeCode));
       return;
     }
     clearProblem();
@@ -204,7 +215,7 @@
       $("resume-note").hidden = false;
     }
     if (result.data.completion_code !== undefined) {
-      finish(result.data.completion_code, result.data.redirect_url);
+      finish(result.data.completion_code, result.data.redirect_url, result.data.outcome);
       return;
     }
     localStorage.setItem(storageKey(participant), token);
