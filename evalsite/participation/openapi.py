@@ -37,6 +37,7 @@ def _item() -> dict:
             "id": {"type": "integer"},
             "task": {"enum": list(KINDS)},
             "practice": {"type": "boolean"},
+            "feedback": {"type": "string", "description": "the practice item only: shown once it is answered"},
             "prompt": {"type": "string"},
             "stimuli": {"type": "array", "items": _stimulus()},
             "choices": {

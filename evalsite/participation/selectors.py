@@ -31,12 +31,16 @@ def progress(session: Session) -> dict:
 
 
 def item_payload(assignment: Assignment) -> dict:
-    """The item as the participant API shows it: slots in screen order, choices, prompt."""
+    """The item as the participant API shows it: slots in screen order, choices, prompt, and for
+    the practice item what the participant is told once they have answered it."""
     kind = kind_of(assignment.session.study)
+    practice = assignment.item.role == Item.Role.PRACTICE
+    extra = {"feedback": kind.practice_feedback(assignment.item)} if practice else {}
     return {
         "id": assignment.item_id,
         "task": kind.name,
-        "practice": assignment.item.role == Item.Role.PRACTICE,
+        "practice": practice,
+        **extra,
         "prompt": kind.prompt,
         "stimuli": [
             {

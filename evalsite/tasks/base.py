@@ -150,6 +150,14 @@ class TaskKind:
     def all_canonical_answers(self) -> list[str]:
         return list(self.canonical_answers or self.choice_values())
 
+    def practice_feedback(self, item) -> str:
+        """What the participant is told after answering the practice item ``item``: by default
+        that there is no right answer, only their impression (a kind with one says it)."""
+        return (
+            "That was the practice item. There is no right or wrong answer: give your own impression. "
+            "The real items start now."
+        )
+
     # ---- study side
 
     def item_problems(self, *, role: str, first, second, emotion: str, expected) -> dict[str, str]:

@@ -35,6 +35,11 @@ class EmotionKind(TaskKind):
     behaviour_parameters = {"recognition": BehaviourParameter(0, 1, keyed="either")}
     results_template = "tasks/emotion-results.html"
 
+    def practice_feedback(self, item) -> str:
+        """The practice clip's intended emotion, so the participant knows what the clips can do."""
+        meant = f" The speaker meant to sound {item.emotion}." if item.emotion else ""
+        return f"That was the practice item.{meant} The real items start now."
+
     # ---- analysis
 
     def analyse(

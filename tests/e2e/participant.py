@@ -8,13 +8,17 @@ def play_all(page):
 
 
 def wait_for_new_item(page, previous: str | None, timeout: float = 30000) -> str | None:
-    """Wait until the page shows an item other than ``previous`` (its id), or the completion."""
-    page.wait_for_function(
-        "prev => !document.querySelector('#done').hidden || "
-        "(!document.querySelector('#task').hidden && document.querySelector('#task').dataset.item !== prev)",
-        arg=previous or "",
-        timeout=timeout,
+    """Wait until the page shows an item other than ``previous`` (its id), or the completion;
+    the practice item's feedback on the way is read and continued from, as a participant does."""
+    condition = (
+        "prev => !document.querySelector('#done').hidden || !document.querySelector('#feedback').hidden || "
+        "(!document.querySelector('#task').hidden && document.querySelector('#task').dataset.item !== prev)"
     )
+    page.wait_for_function(condition, arg=previous or "", timeout=timeout)
+    if page.locator("#feedback").is_visible():
+        assert page.locator("#feedback-text").inner_text().startswith("That was the practice item")
+        page.click("#feedback-continue")
+        page.wait_for_function(condition, arg=previous or "", timeout=timeout)
     return None if page.locator("#done").is_visible() else page.locator("#task").get_attribute("data-item")
 
 

@@ -264,3 +264,39 @@ def test_failed_checks_end_on_a_page_of_their_own(page, live_server, clip_librar
     assert "done-other" in page.locator("#done").get_attribute("class")
     assert page.locator("#completion-code").inner_text() == "C-FAIL"
     page.screenshot(path=str(screenshot_dir / "done-failed-attention.png"), full_page=True)
+
+
+def test_the_practice_item_ends_with_feedback_and_is_not_counted(
+    page, live_server, clip_library, media_root, screenshot_dir
+):
+    add_stimuli(
+        clip_library, systems=["full"], sentences=["s1", "s2"], emotions=["sad"], modalities=["audio"], seconds=1.0
+    )
+    study = create_study(
+        kind="emotion",
+        systems=["full"],
+        sentences=["s2"],
+        emotions=["sad"],
+        conditions=["audio"],
+        practice={"first": {"system": "full", "sentence": "s1", "emotion": "sad", "modality": "audio"}},
+    )
+    page.goto(f"{live_server.url}/s/{study.slug}/?participant=practiser")
+    page.click("#consent-yes")
+    page.wait_for_selector("#instructions:not([hidden])")
+    assert "The first item is a practice item" in page.locator("#briefing").inner_text()
+    assert "headphones" in page.locator("#briefing").inner_text()
+    page.click("#start")
+    page.wait_for_selector("#task:not([hidden])")
+    practice = page.locator("#task").get_attribute("data-item")
+    assert page.locator("#practice-badge").is_visible()
+    play_all(page)
+    wait_until_answerable(page)
+    page.keyboard.press("2")
+    page.wait_for_selector("#feedback:not([hidden])")
+    assert "The speaker meant to sound sad." in page.locator("#feedback-text").inner_text()
+    assert page.locator("#task").get_attribute("data-item") == practice  # waits for the participant
+    page.screenshot(path=str(screenshot_dir / "practice-feedback.png"), full_page=True)
+    page.click("#feedback-continue")
+    page.wait_for_function("prev => document.querySelector('#task').dataset.item !== prev", arg=practice)
+    assert page.locator("#feedback").is_hidden() and page.locator("#practice-badge").is_hidden()
+    assert page.locator(".progress-text").inner_text().startswith("0 of 1")

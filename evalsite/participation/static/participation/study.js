@@ -388,7 +388,18 @@
     sending = false;
     if (result.ok) {
       clearProblem();
-      proceed(result.data.next);
+      if (current.item.practice && current.item.feedback) {
+        // The practice item is not rated: say so, and what it showed, before the first real one.
+        $("feedback-text").textContent = current.item.feedback;
+        $("feedback").hidden = false;
+        const onward = $("feedback-continue");
+        onward.onclick = () => {
+          $("feedback").hidden = true;
+          proceed(result.data.next);
+        };
+        onward.focus();
+        status("");
+      } else proceed(result.data.next);
     } else {
       // The answers stay locked until the participant acts on the problem.
       explain(result, () => {
