@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from django.shortcuts import get_object_or_404, render
+from django.templatetags.static import static
 from django.views.decorators.http import require_safe
 
 from evalsite.participation.briefing import briefing
@@ -10,6 +11,8 @@ from evalsite.studies.models import Study
 from evalsite.tasks import kind_of
 
 PROLIFIC_PARAMETERS = ("PROLIFIC_PID", "STUDY_ID", "SESSION_ID")
+# Spoken numbers for the sound check (festival's voice, static/participation/sound/).
+SOUND_CHECK_DIGITS = (3, 5, 8)
 
 
 def participant_from_query(query) -> tuple[str, dict]:
@@ -27,12 +30,19 @@ def study_page(request, slug: str):
     study = get_object_or_404(Study, slug=slug)
     participant, platform = participant_from_query(request.GET)
     kind = kind_of(study)
+    told = briefing(study)
     config = {
         "slug": study.slug,
         "participant": participant,
         "platform": platform,
         "task": kind.name,
         "allowReplay": study.allow_replay,
+        # A study with sound starts with a sound check: a spoken number to pick out.
+        "soundCheck": [
+            {"digit": digit, "url": static(f"participation/sound/{digit}.m4a")} for digit in SOUND_CHECK_DIGITS
+        ]
+        if told.sound
+        else [],
     }
     return render(
         request,
@@ -42,6 +52,6 @@ def study_page(request, slug: str):
             "kind": kind,
             "config": config,
             "open": study.accepts_participants,
-            "briefing": briefing(study),
+            "briefing": told,
         },
     )

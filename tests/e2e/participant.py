@@ -25,3 +25,14 @@ def wait_for_new_item(page, previous: str | None, timeout: float = 30000) -> str
 def wait_until_answerable(page, timeout: float = 15000) -> None:
     """Wait until every answer button is enabled (all clips have played to the end)."""
     page.wait_for_function("[...document.querySelectorAll('#choices button')].every(b => !b.disabled)", timeout=timeout)
+
+
+def start_items(page) -> None:
+    """Click Start and, for a study with sound, pass the sound check as a participant who hears
+    the number does (locators only: the page's Content Security Policy forbids evaluated strings)."""
+    page.click("#start")
+    page.locator("#task:not([hidden]), #sound-check:not([hidden])").first.wait_for()
+    if page.locator("#sound-check").is_visible():
+        digit = page.locator("#sound-check-audio").get_attribute("data-digit")
+        page.click(f"#sound-check-choices button[data-digit='{digit}']")
+        page.locator("#task:not([hidden])").wait_for()

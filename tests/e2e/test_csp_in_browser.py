@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import pytest
 
+from tests.e2e.participant import start_items
 from tests.evalsite.factories import add_stimuli, create_study
 
 pytestmark = [pytest.mark.browser, pytest.mark.django_db(transaction=True)]
@@ -19,7 +20,7 @@ def test_participant_page_runs_under_the_policy(browser, live_server, clip_libra
     page.on("console", lambda m: violations.append(m.text) if "Content Security Policy" in m.text else None)
     page.goto(f"{live_server.url}/s/{study.slug}/?PROLIFIC_PID=strict")
     page.locator("#consent-yes").click()
-    page.locator("#start").click()
+    start_items(page)
     page.locator("#choices button").first.wait_for()
     page.locator("video").first.wait_for()
     page.locator("#stimuli video").evaluate("v => v.play()")

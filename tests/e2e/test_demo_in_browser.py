@@ -7,7 +7,7 @@ import pytest
 
 from evalsite.demo.build import demo_stimuli, demo_studies
 from evalsite.studies.models import Item, Stimulus
-from tests.e2e.participant import play_all, wait_for_new_item, wait_until_answerable
+from tests.e2e.participant import play_all, start_items, wait_for_new_item, wait_until_answerable
 
 pytestmark = [pytest.mark.browser, pytest.mark.django_db(transaction=True)]
 
@@ -35,7 +35,7 @@ def test_the_demo_builds_the_three_studies_and_a_participant_finishes_one(demo, 
 
     page.goto(f"{live_server.url}/s/realism/?participant=demo-tester")
     page.click("#consent-yes")
-    page.click("#start")
+    start_items(page)
     shown = None
     for _ in range(40):
         shown = wait_for_new_item(page, shown, timeout=20000)

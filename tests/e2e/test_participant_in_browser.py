@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 from evalsite.participation.models import PlaybackEvent, Response, Session
-from tests.e2e.participant import play_all, wait_for_new_item, wait_until_answerable
+from tests.e2e.participant import play_all, start_items, wait_for_new_item, wait_until_answerable
 from tests.evalsite.factories import add_stimuli, create_study
 
 pytestmark = [pytest.mark.browser, pytest.mark.django_db(transaction=True)]
@@ -35,7 +35,7 @@ def enter(page, live_server, study, pid="p-browser"):
     page.goto(f"{live_server.url}/s/{study.slug}/?PROLIFIC_PID={pid}&STUDY_ID=st1&SESSION_ID=se1")
     page.click("#consent-yes")
     page.wait_for_selector("#instructions:not([hidden])")
-    page.click("#start")
+    start_items(page)
     page.wait_for_selector("#task:not([hidden])")
 
 
@@ -83,7 +83,7 @@ def test_realism_with_keyboard_and_generic_redirect(page, live_server, clip_libr
     )
     page.goto(f"{live_server.url}/s/{study.slug}/?participant=worker-7")
     page.click("#consent-yes")
-    page.click("#start")
+    start_items(page)
     shown = None
     for i in range(2):
         shown = wait_for_new_item(page, shown)

@@ -10,7 +10,7 @@ import json
 import pytest
 
 from evalsite.participation.models import Response
-from tests.e2e.participant import play_all, wait_for_new_item, wait_until_answerable
+from tests.e2e.participant import play_all, start_items, wait_for_new_item, wait_until_answerable
 from tests.evalsite.factories import add_stimuli, create_study
 
 pytestmark = [pytest.mark.browser, pytest.mark.django_db(transaction=True)]
@@ -37,7 +37,7 @@ def enter(page, live_server, study, pid):
     page.goto(f"{live_server.url}/s/{study.slug}/?participant={pid}")
     page.click("#consent-yes")
     page.wait_for_selector("#instructions:not([hidden])")
-    page.click("#start")
+    start_items(page)
     page.wait_for_selector("#task:not([hidden])")
     page.wait_for_function("document.querySelectorAll('#choices button').length == 5")
 
@@ -285,7 +285,7 @@ def test_the_practice_item_ends_with_feedback_and_is_not_counted(
     page.wait_for_selector("#instructions:not([hidden])")
     assert "The first item is a practice item" in page.locator("#briefing").inner_text()
     assert "headphones" in page.locator("#briefing").inner_text()
-    page.click("#start")
+    start_items(page)
     page.wait_for_selector("#task:not([hidden])")
     practice = page.locator("#task").get_attribute("data-item")
     assert page.locator("#practice-badge").is_visible()
@@ -300,3 +300,36 @@ def test_the_practice_item_ends_with_feedback_and_is_not_counted(
     page.wait_for_function("prev => document.querySelector('#task').dataset.item !== prev", arg=practice)
     assert page.locator("#feedback").is_hidden() and page.locator("#practice-badge").is_hidden()
     assert page.locator(".progress-text").inner_text().startswith("0 of 1")
+
+
+def test_a_study_with_sound_starts_with_a_sound_check(page, live_server, clip_library, media_root, screenshot_dir):
+    add_stimuli(clip_library, systems=["full"], sentences=["s1"], emotions=["sad"], seconds=1.0)  # with audio
+    study = create_study(kind="realism", systems=["full"], sentences=["s1"], emotions=["sad"])
+    page.goto(f"{live_server.url}/s/{study.slug}/?participant=listener")
+    page.click("#consent-yes")
+    page.click("#start")
+    page.wait_for_selector("#sound-check:not([hidden])")
+    audio = page.locator("#sound-check-audio")
+    heard = audio.get_attribute("data-digit")
+    assert audio.get_attribute("src").endswith(f"/sound/{heard}.m4a")
+    page.evaluate("document.querySelector('#sound-check-audio').play()")
+    page.wait_for_function("document.querySelector('#sound-check-audio').ended", timeout=10000)  # it plays
+    wrong = "1" if heard != "1" else "2"
+    page.click(f"#sound-check-choices button[data-digit='{wrong}']")
+    assert "not the number" in page.locator("#sound-check-result").inner_text()
+    assert page.locator("#sound-check").is_visible() and page.locator("#task").is_hidden()
+    again = audio.get_attribute("data-digit")
+    assert again != heard  # another number, so a guess does not stay right
+    page.screenshot(path=str(screenshot_dir / "sound-check.png"), full_page=True)
+    page.click(f"#sound-check-choices button[data-digit='{again}']")
+    page.wait_for_selector("#task:not([hidden])")
+
+
+def test_a_silent_study_has_no_sound_check(page, live_server, clip_library, media_root):
+    add_stimuli(clip_library, systems=["full"], sentences=["s1"], emotions=["sad"], modalities=["video"], seconds=1.0)
+    study = create_study(kind="realism", systems=["full"], sentences=["s1"], emotions=["sad"], conditions=["video"])
+    page.goto(f"{live_server.url}/s/{study.slug}/?participant=silent")
+    page.click("#consent-yes")
+    page.click("#start")
+    page.wait_for_selector("#task:not([hidden])")
+    assert page.locator("#sound-check").is_hidden()

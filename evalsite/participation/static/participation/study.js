@@ -436,10 +436,43 @@
     }
   }
 
+  // Before the first clip of a study with sound: a spoken number to pick out, so that nobody
+  // rates clips they cannot hear. Passed once per browser and study.
+  const soundKey = () => `${storageKey(participant)}:sound`;
+  let soundTry = 0;
+  function soundCheck() {
+    const clips = config.soundCheck || [];
+    if (!clips.length || localStorage.getItem(soundKey())) {
+      next();
+      return;
+    }
+    const clip = clips[soundTry % clips.length];
+    $("sound-check-audio").src = clip.url;
+    $("sound-check-audio").dataset.digit = String(clip.digit);
+    show("sound-check");
+  }
+
+  function soundAnswer(digit) {
+    const clips = config.soundCheck;
+    if (digit === clips[soundTry % clips.length].digit) {
+      localStorage.setItem(soundKey(), "1");
+      $("sound-check-result").textContent = "";
+      next();
+      return;
+    }
+    soundTry += 1;
+    $("sound-check-result").textContent =
+      "That was not the number. Check that your sound is on and turned up, then play the new recording.";
+    soundCheck();
+  }
+
   if (!$("consent")) return; // a closed study
   $("consent-yes").addEventListener("click", () => start(true));
   $("consent-no").addEventListener("click", () => start(false));
-  $("start").addEventListener("click", next);
+  $("start").addEventListener("click", soundCheck);
+  for (const button of document.querySelectorAll("#sound-check-choices button")) {
+    button.addEventListener("click", () => soundAnswer(Number(button.dataset.digit)));
+  }
   $("resume-form").addEventListener("submit", (event) => {
     event.preventDefault();
     const code = $("resume-input").value.trim();
