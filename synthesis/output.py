@@ -44,39 +44,19 @@ def write_synthesis(result, path: Path, modality: str = "av") -> None:
 
 def _mux(video: Path, wav: Path, out: Path) -> None:
     """``video``'s H.264 stream as it is, with ``wav`` as AAC, into a faststart MP4."""
-    import imageio_ffmpeg
-
-    subprocess.run(
-        [
-            imageio_ffmpeg.get_ffmpeg_exe(),
-            "-nostdin",
-            "-loglevel",
-            "error",
-            "-i",
-            str(video),
-            "-i",
-            str(wav),
-            "-map",
-            "0:v",
-            "-map",
-            "1:a",
-            "-c:v",
-            "copy",
-            "-c:a",
-            "aac",
-            *AAC_OPTIONS,
-            "-movflags",
-            "+faststart",
-            str(out),
-        ],
-        check=True,
-        capture_output=True,
-    )
+    _encode_aac([video, wav], out, ["-map", "0:v", "-map", "1:a", "-c:v", "copy"])
 
 
 def _encode_m4a(wav: Path, out: Path) -> None:
+    _encode_aac([wav], out)
+
+
+def _encode_aac(inputs: list[Path], out: Path, options: list[str] = ()) -> None:
+    """ffmpeg from ``inputs`` to ``out`` with the sound as AAC (the project's settings) and the
+    index at the front (faststart), after ``options``."""
     import imageio_ffmpeg
 
+    sources = [argument for path in inputs for argument in ("-i", str(path))]
     subprocess.run(
         [
             imageio_ffmpeg.get_ffmpeg_exe(),
@@ -84,8 +64,8 @@ def _encode_m4a(wav: Path, out: Path) -> None:
             "-loglevel",
             "error",
             "-y",
-            "-i",
-            str(wav),
+            *sources,
+            *options,
             "-c:a",
             "aac",
             *AAC_OPTIONS,
