@@ -9,6 +9,12 @@ from tests.evalsite.factories import bare_stimuli, create_study
 pytestmark = pytest.mark.django_db
 
 
+def briefing_text(client, study) -> str:
+    """The instructions' list of what the study holds, as the participant page shows it."""
+    page = client.get(f"/s/{study.slug}/").content.decode()
+    return page.split('id="briefing">', 1)[1].split("</ul>", 1)[0]
+
+
 def test_a_realism_study_without_practice_or_checks(client):
     bare_stimuli(systems=["full"], sentences=["s1", "s2", "s3"], emotions=["sad"], modalities=["video"])
     study = create_study(
@@ -22,10 +28,10 @@ def test_a_realism_study_without_practice_or_checks(client):
     told = briefing(study)
     assert (told.items, told.checks, told.practice, told.sound) == (2, 0, False, False)
     assert told.minutes == 1  # 2 x (2.0 s + 4 s), rounded up to a minute
-    page = client.get(f"/s/{study.slug}/").content.decode()
-    assert "2 items, about 1 minute in all." in page
-    assert "practice" not in page.lower().split("instructions")[1]  # no practice promised
-    assert "sound" not in page and "attention" not in page
+    told_on_page = briefing_text(client, study)
+    assert "2 items, about 1 minute in all." in told_on_page
+    assert "practice" not in told_on_page  # no practice promised
+    assert "sound" not in told_on_page and "attention" not in told_on_page
 
 
 def test_practice_checks_pairs_and_sound_are_counted(client):
@@ -53,8 +59,8 @@ def test_practice_checks_pairs_and_sound_are_counted(client):
     told = briefing(study)
     assert (told.items, told.checks, told.practice, told.sound) == (22, 1, True, True)  # 20 + 1 check + practice
     assert told.minutes == -(-22 * (2 * 2.0 + ANSWER_SECONDS) // 60)  # two 2-s clips an item
-    page = client.get(f"/s/{study.slug}/").content.decode()
-    assert "22 items, about 3 minutes in all." in page
-    assert "The first item is a practice item" in page
-    assert "1 of the items checks your attention" in page
-    assert "headphones" in page
+    told_on_page = briefing_text(client, study)
+    assert "22 items, about 3 minutes in all." in told_on_page
+    assert "The first item is a practice item" in told_on_page
+    assert "1 of the items checks your attention" in told_on_page
+    assert "headphones" in told_on_page
