@@ -108,22 +108,35 @@ def _item_columns(study: Study) -> dict[tuple[int, bool], dict]:
     return columns
 
 
-def csv_preamble(preamble: dict) -> str:
-    """'#' lines that say what a CSV file holds and which filters made it."""
-    return "".join(
-        f"# {key}: {json.dumps(value) if not isinstance(value, str) else value}\n" for key, value in preamble.items()
-    )
+def response_columns(study: Study) -> list[str]:
+    """responses.csv's columns, in order (the item's columns depend on the study's kind)."""
+    items = _item_columns(study)
+    item_columns = list(next(iter(items.values()))) if items else []
+    return [
+        "response",
+        "participant",
+        "session_status",
+        *item_columns,
+        "position",
+        "answer",
+        "canonical",
+        "correct",
+        "response_ms",
+        "played",
+        "served",
+        "answered",
+    ]
 
 
 def responses_csv_chunks(study: Study, filters: Filters) -> Iterator[str]:
-    """The responses as CSV, in pieces of a few thousand rows, preamble first."""
-    yield csv_preamble({"study": study.slug, "filters": filters.describe()})
+    """The responses as CSV, in pieces of a few thousand rows: a header, then one row per
+    response and nothing else, so that ``pandas.read_csv`` reads it as it is (the study and
+    filters that made it: ``responses_metadata``)."""
     out = io.StringIO()
-    writer = csv.writer(out, lineterminator="\n")
+    writer = csv.DictWriter(out, fieldnames=response_columns(study), lineterminator="\n")
+    writer.writeheader()
     for n, record in enumerate(response_records(study, filters), start=1):
-        if n == 1:
-            writer.writerow(record)  # the header: every record has the same keys in the same order
-        writer.writerow(record.values())
+        writer.writerow(record)
         if n % _CHUNK == 0:
             yield out.getvalue()
             out.seek(0)
@@ -131,9 +144,14 @@ def responses_csv_chunks(study: Study, filters: Filters) -> Iterator[str]:
     yield out.getvalue()
 
 
+def responses_metadata(study: Study, filters: Filters) -> dict:
+    """What made a responses export: ``{"study", "filters"}`` (responses.json starts with them)."""
+    return {"study": study.slug, "filters": filters.describe()}
+
+
 def responses_json_chunks(study: Study, filters: Filters, *, indent: int | None = None) -> Iterator[str]:
     """``{"study", "filters", "responses": [...]}`` as JSON text, in pieces."""
-    head = json.dumps({"study": study.slug, "filters": filters.describe()}, indent=indent)
+    head = json.dumps(responses_metadata(study, filters), indent=indent)
     yield head[:-1].rstrip() + ', "responses": ['
     piece = []
     for n, record in enumerate(response_records(study, filters)):

@@ -8,7 +8,6 @@ import io
 import numpy as np
 from django.utils import timezone
 
-from evalsite.analysis.export import csv_preamble
 from evalsite.analysis.table import Filters, load_table
 from evalsite.studies.models import Study
 from evalsite.tasks import kind_of
@@ -44,14 +43,22 @@ def results_build(
 
 
 def results_csv(result: dict) -> str:
+    """results.csv: a header and the kind's rows, nothing else, so that ``pandas.read_csv`` and
+    R's ``read.csv`` read it as it is; the study, filters and options that made it are in
+    ``export_metadata`` (results.json, the CSV's ``Link``, ``export_results``' side file)."""
     kind = result["study"]["kind"]
-    rows = kind_of(kind).csv_rows(result[kind])
+    task = kind_of(kind)
+    rows = task.csv_rows(result[kind])
+    # A kind that declares no columns (a quick new kind) gets its first row's keys.
+    columns = list(task.csv_columns) or (list(rows[0]) if rows else [])
     out = io.StringIO()
-    out.write(
-        csv_preamble({"study": result["study"]["slug"], "filters": result["filters"], "options": result["options"]})
-    )
-    if rows:
-        writer = csv.DictWriter(out, fieldnames=list(rows[0]), lineterminator="\n")
+    if columns:
+        writer = csv.DictWriter(out, fieldnames=columns, lineterminator="\n")
         writer.writeheader()
         writer.writerows(rows)
     return out.getvalue()
+
+
+def export_metadata(result: dict) -> dict:
+    """What made a results export: ``{"study", "filters", "options"}``."""
+    return {"study": result["study"]["slug"], "filters": result["filters"], "options": result["options"]}

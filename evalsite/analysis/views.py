@@ -101,7 +101,15 @@ def results_csv_view(request, slug: str):
     study, result = _result(request, slug)
     response = HttpResponse(results_csv(result), content_type="text/csv; charset=utf-8")
     response["Content-Disposition"] = f'attachment; filename="{study.slug}-results.csv"'
+    _described_by(request, response, f"/studies/{study.slug}/results.json")
     return response
+
+
+def _described_by(request, response, json_path: str) -> None:
+    """Point a CSV at its JSON twin (same query), which says what made it: the CSV itself holds
+    only its header and rows, so that it reads as it is."""
+    query = request.META.get("QUERY_STRING", "")
+    response["Link"] = f'<{json_path}{"?" + query if query else ""}>; rel="describedby"; type="application/json"'
 
 
 @staff_only
@@ -115,6 +123,7 @@ def responses_export(request, slug: str, fmt: str):
         return StreamingHttpResponse(responses_json_chunks(study, filters), content_type="application/json")
     response = StreamingHttpResponse(responses_csv_chunks(study, filters), content_type="text/csv; charset=utf-8")
     response["Content-Disposition"] = f'attachment; filename="{study.slug}-responses.csv"'
+    _described_by(request, response, f"/studies/{study.slug}/responses.json")
     return response
 
 

@@ -210,8 +210,12 @@ class TaskKind:
             values[name] = value
         return values
 
+    # results.csv's columns, in order: the header is written even when there are no rows (a kind
+    # without them gets its first row's keys, and no header when it has none).
+    csv_columns: tuple[str, ...] = ()
+
     def csv_rows(self, result: dict) -> list[dict]:
-        """``result`` (of ``analyse``) as the rows of results.csv."""
+        """``result`` (of ``analyse``) as the rows of results.csv, each with ``csv_columns``."""
         raise NotImplementedError
 
     def results_context(self, result: dict) -> dict:

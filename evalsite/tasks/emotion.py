@@ -140,6 +140,8 @@ class EmotionKind(TaskKind):
             return "every condition's recognition rate is decided against chance by its confidence sequence"
         return None
 
+    csv_columns = ("condition", "true", "answer", "count", "row_rate", "ci_low", "ci_high")
+
     def csv_rows(self, result: dict) -> list[dict]:
         rows = []
         for condition, c in result["conditions"].items():

@@ -198,6 +198,20 @@ class PreferenceKind(TaskKind):
             result["notes"] = fit["notes"]
         return result
 
+    csv_columns = (
+        "first",
+        "second",
+        "emotion",
+        "n_first",
+        "n_second",
+        "n_none",
+        "percent_first",
+        "percent_second",
+        "percent_none",
+        "p_value",
+        "p_holm",
+    )
+
     def csv_rows(self, result: dict) -> list[dict]:
         rows = []
         for pair in result["pairs"]:

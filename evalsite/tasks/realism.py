@@ -151,6 +151,8 @@ class RealismKind(TaskKind):
             "the t interval of each mean",
         }
 
+    csv_columns = ("system", "mean", "ci_low", "ci_high", "n", "sd", "mixed_estimate", "mixed_ci_low", "mixed_ci_high")
+
     def csv_rows(self, result: dict) -> list[dict]:
         effects = (result.get("mixed_model") or {}).get("system_effects", {})
         return [

@@ -59,9 +59,14 @@ def _reference(study, statuses) -> list[dict]:
 
 
 def _csv_records(text: str) -> list[dict]:
-    return list(
-        csv.DictReader(io.StringIO("".join(line for line in text.splitlines(True) if not line.startswith("#"))))
-    )
+    """The rows, read as they are (no comment lines to skip), and the same through pandas."""
+    import pandas
+
+    assert not text.startswith("#")
+    records = list(csv.DictReader(io.StringIO(text)))
+    frame = pandas.read_csv(io.StringIO(text), dtype=str, keep_default_na=False)
+    assert list(frame.columns) == next(csv.reader(io.StringIO(text))) and len(frame) == len(records)
+    return records
 
 
 def _stringly(rows: list[dict]) -> list[dict]:
@@ -84,7 +89,8 @@ def test_the_download_is_streamed_and_csv_and_json_hold_the_same_rows(staff, ans
         assert response.status_code == 200 and isinstance(response, StreamingHttpResponse)
     text = b"".join(staff.get(f"/studies/{answered.slug}/responses.csv").streaming_content).decode()
     data = json.loads(b"".join(staff.get(f"/studies/{answered.slug}/responses.json").streaming_content))
-    assert '"excluded"' in text.splitlines()[1] and data["filters"]["failed_attention"] == "excluded"
+    assert text.splitlines()[0] == ",".join(export.response_columns(answered))  # the header, first
+    assert data["filters"]["failed_attention"] == "excluded"
     assert _csv_records(text) == _stringly(data["responses"]) == _stringly(_reference(answered, Filters().statuses()))
 
 
@@ -99,8 +105,9 @@ def test_pieces_of_a_few_rows_join_to_the_whole(answered, monkeypatch, tmp_path)
     assert (tmp_path / "r.csv").read_text() == whole_csv
 
 
-def test_a_study_without_responses_exports_its_preamble_and_no_rows(preference_study):
+def test_a_study_without_responses_exports_its_header_and_no_rows(preference_study):
     text = "".join(export.responses_csv_chunks(preference_study, Filters()))
-    assert text.startswith("# study:") and _csv_records(text) == []
+    assert text.splitlines() == [",".join(export.response_columns(preference_study))] and _csv_records(text) == []
+    assert "main_system" not in text and "left_system" in text  # the kind's own item columns
     data = json.loads("".join(export.responses_json_chunks(preference_study, Filters())))
     assert data["responses"] == [] and data["study"] == preference_study.slug

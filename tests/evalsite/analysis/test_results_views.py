@@ -123,16 +123,27 @@ def test_failed_attention_participants_are_excluded_unless_asked(staff, clip_lib
     assert data["realism"]["systems"]["full"]["n"] == 3 and data["filters"]["failed_attention"] == "included"
 
 
-def test_csv_exports_state_their_filters(staff, emotion_study):
-    text = staff.get(f"/studies/{emotion_study.slug}/results.csv").content.decode()
-    preamble = [line for line in text.splitlines() if line.startswith("#")]
-    assert any(line.startswith("# filters:") and '"excluded"' in line for line in preamble)
-    rows = list(csv.DictReader(line for line in text.splitlines() if not line.startswith("#")))
+def test_csv_exports_read_as_they_are_and_point_at_what_made_them(staff, emotion_study):
+    """pandas reads both CSVs with no options; the filters are in the JSON twin their Link names."""
+    import pandas
+
+    answer = staff.get(f"/studies/{emotion_study.slug}/results.csv?include_failed_attention=1")
+    text = answer.content.decode()
+    assert text.splitlines()[0] == "condition,true,answer,count,row_rate,ci_low,ci_high"
+    frame = pandas.read_csv(io.StringIO(text))
+    assert len(frame) == 2 * 36 and set(frame["condition"]) == {"av", "audio"}
+    link = answer["Link"]
+    assert link.startswith(f"</studies/{emotion_study.slug}/results.json?include_failed_attention=1>")
+    assert 'rel="describedby"' in link
+    described = staff.get(link[1 : link.index(">")]).json()
+    assert described["filters"]["failed_attention"] == "included"
+    rows = list(csv.DictReader(io.StringIO(text)))
     assert len(rows) == 2 * 36 and {r["condition"] for r in rows} == {"av", "audio"}
-    raw = b"".join(staff.get(f"/studies/{emotion_study.slug}/responses.csv").streaming_content).decode()
-    records = list(
-        csv.DictReader(io.StringIO("\n".join(line for line in raw.splitlines() if not line.startswith("#"))))
-    )
+    streamed = staff.get(f"/studies/{emotion_study.slug}/responses.csv")
+    assert streamed["Link"].startswith(f"</studies/{emotion_study.slug}/responses.json>")
+    raw = b"".join(streamed.streaming_content).decode()
+    assert len(pandas.read_csv(io.StringIO(raw))) == 192
+    records = list(csv.DictReader(io.StringIO(raw)))
     assert len(records) == 192
     assert records[0]["participant"].startswith("P-") and records[0]["participant"] == pseudonym("r0")
     assert all(not r["participant"].startswith("r") for r in records)  # the platform IDs never leave
@@ -203,7 +214,12 @@ def test_export_results_command(tmp_path, emotion_study):
     data = json.loads(out.read_text())
     assert data["study"]["slug"] == emotion_study.slug and data["emotion"]["conditions"]["audio"]["n"] == 96
     call_command("export_results", emotion_study.slug, "--format", "csv", "--responses", "-o", str(tmp_path / "r.csv"))
-    assert (tmp_path / "r.csv").read_text().count("\n") > 192
+    assert (tmp_path / "r.csv").read_text().count("\n") == 1 + 192  # the header and the rows, nothing else
+    side = json.loads((tmp_path / "r.csv.meta.json").read_text())  # what made it, beside it
+    assert side == {"study": emotion_study.slug, "filters": json.loads(json.dumps(side["filters"]))}
+    assert side["filters"]["failed_attention"] == "excluded"
+    call_command("export_results", emotion_study.slug, "--format", "csv", "-o", str(tmp_path / "results.csv"))
+    assert set(json.loads((tmp_path / "results.csv.meta.json").read_text())) == {"study", "filters", "options"}
     assert not list(tmp_path.glob(".*"))  # no staging files left behind
 
 

@@ -9,8 +9,8 @@ from pathlib import Path
 
 from django.core.management.base import BaseCommand, CommandError
 
-from evalsite.analysis.export import responses_csv_chunks, responses_json_chunks
-from evalsite.analysis.results import results_build, results_csv
+from evalsite.analysis.export import responses_csv_chunks, responses_json_chunks, responses_metadata
+from evalsite.analysis.results import export_metadata, results_build, results_csv
 from evalsite.analysis.table import Filters
 from evalsite.stats.inference import CI_METHODS
 from evalsite.studies.models import Study
@@ -41,9 +41,19 @@ class Command(BaseCommand):
                 if format == "csv"
                 else responses_json_chunks(study, filters, indent=1)
             )
+            metadata = responses_metadata(study, filters)
         else:
             result = results_build(study, filters, ci_method=ci)
             chunks = [results_csv(result) if format == "csv" else json.dumps(result, indent=1)]
+            metadata = export_metadata(result)
+        # A CSV holds only its header and rows; what made it goes beside it (JSON says it itself).
+        if format == "csv":
+            side = output.with_name(output.name + ".meta.json")
+            self._write(side, [json.dumps(metadata, indent=1) + "\n"])
+        self._write(output, chunks)
+        self.stdout.write(f"wrote {output}" + (f" and {side}" if format == "csv" else ""))
+
+    def _write(self, output: Path, chunks) -> None:
         # Written beside the target and renamed: a failed export never leaves half a file.
         try:
             fd, staged = tempfile.mkstemp(dir=output.parent, prefix=f".{output.name}.")
@@ -56,4 +66,3 @@ class Command(BaseCommand):
                 raise
         except OSError as error:
             raise CommandError(f"cannot write {output}: {error.strerror}", returncode=2) from None
-        self.stdout.write(f"wrote {output}")
