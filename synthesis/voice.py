@@ -279,7 +279,8 @@ class Synthesizer:
         params = to_video_rate(static, fps, n_frames) * voice.aam.mode_sd_
         total = int(round(n_frames / fps * utterance.sample_rate))
         if speech is not None:
-            audio = _chain(speech, lambda spoken: _clip_audio(spoken, total, utterance.phones))
+            # Queued behind the speech on the same worker, so it only waits for a finished future.
+            audio = _background().submit(lambda: _clip_audio(speech.result(), total, utterance.phones))
         else:
             audio = _clip_audio(utterance if durations == "audio" else None, total, utterance.phones)
         size = size or int(voice.aam.backdrop_.shape[0])
@@ -296,20 +297,6 @@ def _background() -> ThreadPoolExecutor:
     if _pool is None or _pool[0] != os.getpid():
         _pool = (os.getpid(), ThreadPoolExecutor(max_workers=1, thread_name_prefix="vtts-speech"))
     return _pool[1]
-
-
-def _chain(future: Future, then) -> Future:
-    """A future of ``then(future.result())``, its error passed on unchanged."""
-    chained: Future = Future()
-
-    def finish(done: Future) -> None:
-        try:
-            chained.set_result(then(done.result()))
-        except BaseException as error:  # handed on to whoever waits for the audio
-            chained.set_exception(error)
-
-    future.add_done_callback(finish)
-    return chained
 
 
 def _clip_audio(spoken, total: int, phones: list) -> np.ndarray:

@@ -24,6 +24,7 @@ from synthesis.actor.identity import Identity
 FULL_CHEEK_RAISE = FACIAL_ACTIONS["happy"]["cheek_raise"]
 FULL_CORNER_UP = FACIAL_ACTIONS["happy"]["corner_up"]
 MAX_FOLDS = 1.6  # an intensity above 1 deepens them further, up to this factor
+LUMA = np.array([0.299, 0.587, 0.114], np.float32)
 
 
 @dataclass(frozen=True)
@@ -102,7 +103,7 @@ class SmileFolds:
         self.mask = fold_mask(identity, unit)
         detail = texture - cv2.GaussianBlur(texture, (0, 0), 3.0 * unit)
         # Only the darker-than-skin detail is a fold; highlights and pores stay in the rest face.
-        luma = detail @ np.array([0.299, 0.587, 0.114], np.float32)
+        luma = detail @ LUMA
         dark = np.where(luma[..., None] < 0, detail, 0)
         self.folds = (self.mask[..., None] * dark).astype(np.float32)
         # The smile's raised cheeks: the photograph's shading at the scale of the cheek's bulge
@@ -162,6 +163,17 @@ def nasolabial_paths(identity: Identity, unit: float) -> list[np.ndarray]:
     return paths
 
 
+def distance_from(identity: Identity, groups: tuple[str, ...]) -> np.ndarray:
+    """Pixels from the nearest of the filled outlines of ``groups`` (0 inside them), over the
+    identity's rest pixels: ndarray of shape (size, size), float32. Masks keep clear of features
+    whose own outlines are dark or lit detail."""
+    inside = np.zeros((identity.size, identity.size), np.uint8)
+    for name in groups:
+        outline = np.round(identity.points[identity.group(name)] * 16).astype(np.int32)
+        cv2.fillPoly(inside, [outline], 255, cv2.LINE_8, 4)
+    return cv2.distanceTransform(255 - inside, cv2.DIST_L2, 5)
+
+
 def cheek_mask(identity: Identity, unit: float) -> np.ndarray:
     """Soft ellipses over the cheeks' apples (below each eye, beside the nose, above the
     nasolabial fold), clear of the nose, lips and eyes.
@@ -180,10 +192,7 @@ def cheek_mask(identity: Identity, unit: float) -> np.ndarray:
         apple = np.array([centre[0] + side * 2.0 * unit, 0.5 * (centre[1] + nose[:, 1].mean()) + 2.0 * unit])
         axes = (int(round(9.0 * unit * 16)), int(round(7.0 * unit * 16)))
         cv2.ellipse(mask, tuple(np.round(apple * 16).astype(int)), axes, 0, 0, 360, 1.0, -1, cv2.LINE_AA, 4)
-    keep_clear = np.zeros((size, size), np.uint8)
-    for name in ("lips_outer", "nose_base", "nose_bridge", "eye_left", "eye_right"):
-        cv2.fillPoly(keep_clear, [np.round(points[group(name)] * 16).astype(np.int32)], 255, cv2.LINE_8, 4)
-    distance = cv2.distanceTransform(255 - keep_clear, cv2.DIST_L2, 5)
+    distance = distance_from(identity, ("lips_outer", "nose_base", "nose_bridge", "eye_left", "eye_right"))
     mask *= np.clip((distance - 2.0 * unit) / (2.0 * unit), 0, 1)
     return cv2.GaussianBlur(mask, (0, 0), 2.0 * unit).clip(0, 1)
 
@@ -206,10 +215,7 @@ def fold_mask(identity: Identity, unit: float) -> np.ndarray:
         centre = eye[outer] + np.array([side * 3.5 * unit, 0.5 * unit])
         axes = (int(round(2.5 * unit * 16)), int(round(3.5 * unit * 16)))
         cv2.ellipse(mask, tuple(np.round(centre * 16).astype(int)), axes, 0, 0, 360, 1.0, -1, cv2.LINE_AA, 4)
-    keep_clear = np.zeros((size, size), np.uint8)
-    for name in ("lips_outer", "nose_base", "eye_left", "eye_right"):
-        cv2.fillPoly(keep_clear, [np.round(points[group(name)] * 16).astype(np.int32)], 255, cv2.LINE_8, 4)
-    distance = cv2.distanceTransform(255 - keep_clear, cv2.DIST_L2, 5)
+    distance = distance_from(identity, ("lips_outer", "nose_base", "eye_left", "eye_right"))
     mask *= np.clip((distance - 1.5 * unit) / unit, 0, 1)
     # The creases that a smile draws out from each mouth corner along the lip line.
     for corner in (lips[0], lips[8]):

@@ -20,11 +20,10 @@ import cv2
 import numpy as np
 
 from synthesis.actor.expression import ACTIONS, FACIAL_ACTIONS
-from synthesis.actor.folds import TextureLayer, nasolabial_paths
+from synthesis.actor.folds import LUMA, TextureLayer, nasolabial_paths
 from synthesis.actor.identity import Identity
 from synthesis.geometry import PiecewiseAffineWarp
 
-LUMA = np.array([0.299, 0.587, 0.114], np.float32)
 STEP = 0.25  # pixels between the strip's samples
 MAX_LINES = 1.6  # an intensity above 1 deepens the lines further, up to this factor
 # Depth of each kind of line at full strength, in grey levels at the groove.
