@@ -93,21 +93,8 @@ def dry_run(study, behaviour: dict, raters: int):
 
 
 def study_copy_for_dry_run(study):
-    """A copy of ``study`` and its items under a new slug, for simulated raters only (closed to
-    participants, and linked to ``study`` so that the admin lists it apart)."""
-    from django.db import transaction
+    """A copy of ``study`` and its items for simulated raters (see ``studies.services.study_copy``)."""
+    from evalsite.studies.models import Study
+    from evalsite.studies.services import study_copy
 
-    from evalsite.studies.models import Item, Study
-
-    with transaction.atomic():
-        n = Study.objects.filter(slug__startswith=f"{study.slug}-dry-run-").count() + 1
-        copy = Study.objects.get(pk=study.pk)
-        copy.pk = None
-        copy.slug, copy.title = f"{study.slug}-dry-run-{n}", f"[dry run {n}] {study.title}"
-        copy.is_open, copy.dry_run_of = False, study
-        copy.save()
-        items = list(Item.objects.filter(study=study))
-        for item in items:
-            item.pk, item.study = None, copy
-        Item.objects.bulk_create(items)
-    return copy
+    return study_copy(study, purpose=Study.CopyPurpose.DRY_RUN)

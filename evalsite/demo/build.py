@@ -87,10 +87,16 @@ def demo_stimuli(*, corpus_dir: Path, voices: dict[str, Path], size: int = 256, 
 
 
 def demo_specs(sentences: list[str]) -> list[dict]:
-    """The three studies of the paper's section 5.2, over the demo's systems."""
+    """The three studies of the paper's section 5.2, over the demo's systems.
+
+    The first held-out sentence is kept for the practice items, so that no practice clip is
+    also rated; the studies rate the others (a corpus with one held-out sentence gives no
+    practice item).
+    """
     first = {"sentence": sentences[0], "emotion": "happy"}
+    practising, sentences = len(sentences) > 1, sentences[1:] or sentences
     systems = [*AAM_KINDS, "original"]
-    return [
+    specs = [
         {
             "slug": "aam-preference",
             "title": "Which talking face looks more natural?",
@@ -147,6 +153,7 @@ def demo_specs(sentences: list[str]) -> list[dict]:
             ],
         },
     ]
+    return specs if practising else [{k: v for k, v in spec.items() if k != "practice"} for spec in specs]
 
 
 @transaction.atomic

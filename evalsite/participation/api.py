@@ -99,6 +99,7 @@ def sessions_create(request, body, slug):
         user_agent=request.META.get("HTTP_USER_AGENT", ""),
         browser_key=body.get("browser_key"),
         resume_code=body.get("resume_code"),
+        staff=request.user.is_staff,
     )
     session = start.session
     payload = {"session": session.token, "items_total": selectors.progress(session)["total"], "resumed": start.resumed}

@@ -59,11 +59,13 @@ def session_start(
     browser_key: str | None = None,
     resume_code: str | None = None,
     simulated: bool = False,
+    staff: bool = False,
 ) -> SessionStart:
     """Start a participant's session (or resume their unfinished one) and assign its items.
 
-    A dry run's copy of a study takes only ``simulated`` raters (the design page's), never a
-    participant, whatever its ``is_open`` says.
+    A dry run's copy of a study takes only ``simulated`` raters (the design page's), a try copy
+    only ``staff`` (trying the study as a participant), neither ever a participant, whatever its
+    ``is_open`` says.
 
     An unfinished session resumes only for proof that the request comes from its participant
     (``browser_key``, ``resume_code`` or Prolific's ``SESSION_ID``: resume.py). A participant who
@@ -128,7 +130,7 @@ def session_start(
             existing.last_seen = now
             existing.save(update_fields=["last_seen"])
             return SessionStart(existing, resumed=True)
-        if not (study.accepts_participants or (simulated and study.dry_run_of_id)):
+        if not study.accepts(simulated=simulated, staff=staff):
             raise Conflict(f"study {study.slug!r} is closed", code="study_closed")
         seed = secrets.randbits(63) if seed is None else seed
         session = Session(

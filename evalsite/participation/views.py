@@ -7,10 +7,10 @@ from django.templatetags.static import static
 from django.views.decorators.http import require_safe
 
 from evalsite.participation.briefing import briefing
+from evalsite.studies.links import GENERIC_PARAMETER, PROLIFIC_PARAMETERS
 from evalsite.studies.models import Study
 from evalsite.tasks import kind_of
 
-PROLIFIC_PARAMETERS = ("PROLIFIC_PID", "STUDY_ID", "SESSION_ID")
 # Spoken numbers for the sound check (festival's voice, static/participation/sound/).
 SOUND_CHECK_DIGITS = (3, 5, 8)
 
@@ -19,7 +19,7 @@ def participant_from_query(query) -> tuple[str, dict]:
     """The participant's id and platform parameters from the entry URL's query string."""
     # (Cut to what the API takes, so that an over-long parameter cannot strand the participant.)
     platform = {name: query[name][:100] for name in PROLIFIC_PARAMETERS if query.get(name)}
-    participant = query.get("PROLIFIC_PID") or query.get("participant") or ""
+    participant = query.get("PROLIFIC_PID") or query.get(GENERIC_PARAMETER) or ""
     return participant.strip()[:200], platform
 
 
@@ -51,7 +51,7 @@ def study_page(request, slug: str):
             "study": study,
             "kind": kind,
             "config": config,
-            "open": study.accepts_participants,
+            "open": study.accepts(staff=request.user.is_staff),
             "briefing": told,
         },
     )

@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
-from django import forms
 from django.contrib import admin
 from django.db.models import Count, Q, Sum
+from django.http import HttpResponseRedirect
 from django.urls import reverse
 from django.utils.html import format_html
 
+from evalsite.studies.forms import StimulusUploadForm, StudyForm, SynthesisJobForm, item_form_for
 from evalsite.studies.models import Item, Sentence, Stimulus, Study, SynthesisJob, System
 
 
@@ -33,9 +34,10 @@ class SentenceAdmin(admin.ModelAdmin):
 
     @admin.action(description="Synthesize stimuli: every synthesizer system, six emotions, video + audio")
     def synthesize(self, request, queryset):
-        from evalsite.studies.jobs import synthesis_job_create
+        from evalsite.studies.jobs import rated_synthesizers, synthesis_job_create
 
-        systems = System.objects.filter(source=System.Source.SYNTHESIZER)
+        # (Not the attention checks' systems: their clips are cards and broken clips, made apart.)
+        systems = rated_synthesizers()
         if not systems:
             self.message_user(request, "There is no synthesizer system; add one first.", level="error")
             return
@@ -48,22 +50,6 @@ class SentenceAdmin(admin.ModelAdmin):
         self.message_user(request, f"Queued {len(jobs)} synthesis job(s); their progress is under Synthesis jobs.")
 
 
-class SynthesisJobForm(forms.ModelForm):
-    class Meta:
-        model = SynthesisJob
-        fields = ["system", "sentences", "emotions", "modalities", "size"]
-
-    def clean(self):
-        from evalsite.studies.jobs import validate_job
-
-        data = super().clean()
-        try:
-            validate_job(data.get("emotions") or [], data.get("modalities") or [], data.get("size") or 0)
-        except ValueError as error:
-            raise forms.ValidationError(str(error)) from None
-        return data
-
-
 @admin.register(SynthesisJob)
 class SynthesisJobAdmin(admin.ModelAdmin):
     form = SynthesisJobForm
@@ -71,6 +57,12 @@ class SynthesisJobAdmin(admin.ModelAdmin):
     list_filter = ["status", "system"]
     filter_horizontal = ["sentences"]
     readonly_fields = ["status", "total", "done", "message", "created", "finished", "progress"]
+
+    def get_readonly_fields(self, request, obj=None):
+        # A job is what it was queued as: to make other clips, add another job.
+        if obj is None:
+            return self.readonly_fields
+        return [*self.readonly_fields, "system", "sentences", "emotions", "modalities", "trap_answers", "size"]
 
     @admin.display(description="progress")
     def progress(self, obj):
@@ -84,54 +76,12 @@ class SynthesisJobAdmin(admin.ModelAdmin):
             return
         from django.db import transaction
 
-        from evalsite.studies.jobs import run_synthesis_job
+        from evalsite.studies.jobs import job_total, run_synthesis_job
 
         job = form.instance
-        job.total = job.sentences.count() * len(job.emotions) * len(job.modalities)
+        job.total = job_total(job.sentences.count(), job.emotions, job.modalities, job.trap_answers)
         job.save(update_fields=["total"])
         transaction.on_commit(lambda: run_synthesis_job.enqueue(job.pk))
-
-
-class StimulusUploadForm(forms.ModelForm):
-    """Adding a stimulus: the uploaded file is re-encoded as every stimulus is (normalise.py) and
-    stored under an opaque name, or refused with ffmpeg's reason; nothing is left behind."""
-
-    upload = forms.FileField(help_text="Any video or audio file ffmpeg reads; it is re-encoded on the way in.")
-
-    class Meta:
-        model = Stimulus
-        fields = ["system", "sentence", "emotion", "modality", "role", "trap_answer"]
-
-    def clean(self):
-        import tempfile
-        from pathlib import Path
-
-        from evalsite.studies.normalise import SUFFIX, normalise
-        from evalsite.studies.services import MEDIA_SUFFIXES
-
-        data = super().clean()
-        upload, modality = data.get("upload"), data.get("modality")
-        if upload is None or not modality:
-            return data
-        suffix = Path(upload.name).suffix.lower()
-        if suffix not in MEDIA_SUFFIXES:
-            raise forms.ValidationError(
-                {"upload": f"{suffix or 'no suffix'}: give one of {', '.join(sorted(MEDIA_SUFFIXES))}"}
-            )
-        self.scratch = tempfile.TemporaryDirectory(prefix="vtts-upload-")
-        source = Path(self.scratch.name) / f"upload{suffix}"
-        with open(source, "wb") as handle:
-            for chunk in upload.chunks():
-                handle.write(chunk)
-        self.normalised = Path(self.scratch.name) / f"normalised{SUFFIX[modality]}"
-        try:
-            normalise(source, self.normalised, modality)
-        except ValueError as error:
-            self.scratch.cleanup()
-            raise forms.ValidationError({"upload": str(error).replace("upload" + suffix, upload.name)}) from None
-        finally:
-            source.unlink(missing_ok=True)
-        return data
 
 
 @admin.register(Stimulus)
@@ -190,6 +140,10 @@ class ItemInline(admin.TabularInline):
     raw_id_fields = ["first", "second", "sentence"]
     show_change_link = True
 
+    def get_formset(self, request, obj=None, **kwargs):
+        kwargs["form"] = item_form_for(obj)  # expected answers among the study's kind's
+        return super().get_formset(request, obj, **kwargs)
+
     @admin.display(description="complete ratings")
     def complete(self, obj):
         # The counter the participation services keep with every answer (answers of sessions
@@ -230,6 +184,7 @@ class DryRunFilter(admin.SimpleListFilter):
 
 @admin.register(Study)
 class StudyAdmin(admin.ModelAdmin):
+    form = StudyForm
     list_display = ["slug", "title", "kind", "is_open", "n_items", "ratings", "participants", "link"]
     list_filter = [DryRunFilter, "kind", "is_open", "platform"]
     search_fields = ["slug", "title"]
@@ -261,6 +216,35 @@ class StudyAdmin(admin.ModelAdmin):
             },
         ),
     ]
+
+    def get_urls(self):
+        from django.urls import path
+
+        from evalsite.studies.admin_views import generate_items, try_study
+
+        wrap = self.admin_site.admin_view
+        return [
+            path("<int:pk>/generate/", wrap(generate_items(self)), name="studies_study_generate"),
+            path("<int:pk>/try/", wrap(try_study(self)), name="studies_study_try"),
+            *super().get_urls(),
+        ]
+
+    def changeform_view(self, request, object_id=None, form_url="", extra_context=None):
+        from evalsite.studies.forms import kind_defaults
+        from evalsite.studies.links import participant_link
+
+        extra = {"kind_defaults": kind_defaults(), **(extra_context or {})}
+        study = self.get_object(request, object_id) if object_id else None
+        if study is not None and study.dry_run_of_id is None:
+            extra["participant_link"] = participant_link(study, request.build_absolute_uri("/"))
+        return super().changeform_view(request, object_id, form_url, extra)
+
+    def response_add(self, request, obj, post_url_continue=None):
+        # A new study has no items yet: its next step is to generate them.
+        if "_continue" not in request.POST and "_addanother" not in request.POST:
+            self.message_user(request, f"Study {obj.slug!r} added, closed. Now choose what its items cross.")
+            return HttpResponseRedirect(reverse("admin:studies_study_generate", args=[obj.pk]))
+        return super().response_add(request, obj, post_url_continue)
 
     def get_queryset(self, request):
         return (

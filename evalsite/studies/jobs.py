@@ -14,6 +14,16 @@ from evalsite.studies.services import stimulus_create
 from synthesis import EMOTIONS
 
 SUFFIX = {"av": ".mp4", "video": ".mp4", "audio": ".m4a"}
+TRAP_SYSTEM = "attention-cards"
+BROKEN_SYSTEM = "broken-clips"
+# Systems that make attention checks, not stimuli to rate: the sentence action and the item
+# generation leave them out.
+CHECK_SYSTEMS = (TRAP_SYSTEM, BROKEN_SYSTEM)
+
+
+def rated_synthesizers():
+    """The synthesizer systems whose clips are rated (not the attention checks' systems)."""
+    return System.objects.filter(source=System.Source.SYNTHESIZER).exclude(slug__in=CHECK_SYSTEMS)
 
 
 def validate_job(emotions, modalities, size) -> None:
@@ -36,27 +46,47 @@ def synthesis_job_create(
     emotions: list[str],
     modalities: list[str],
     size: int = 256,
+    trap_answers: list[str] = (),
     enqueue: bool = True,
 ) -> SynthesisJob:
     """Record a job and queue it for the worker once the transaction commits (``enqueue=False``:
-    the caller runs it itself)."""
+    the caller runs it itself). ``trap_answers``: trapping cards to make too, in ``modalities``,
+    spoken with ``system``'s voice."""
     if system.source != System.Source.SYNTHESIZER:
         raise ValueError(f"system {system.slug!r} is not a synthesizer system")
-    if not sentences:
+    if not sentences and not trap_answers:
         raise ValueError("give at least one sentence")
-    validate_job(emotions, modalities, size)
+    validate_job(emotions or ["neutral"], modalities, size)
+    if unknown := [a for a in trap_answers if a not in card_answers()]:
+        raise ValueError(
+            f"a trapping card asks for an answer of a task kind ({', '.join(card_answers())}), not {unknown[0]!r}"
+        )
     with transaction.atomic():
         job = SynthesisJob.objects.create(
             system=system,
             emotions=list(emotions),
             modalities=list(modalities),
+            trap_answers=list(trap_answers),
             size=size,
-            total=len(sentences) * len(emotions) * len(modalities),
+            total=job_total(len(sentences), emotions, modalities, trap_answers),
         )
         job.sentences.set(sentences)
         if enqueue:
             transaction.on_commit(lambda: run_synthesis_job.enqueue(job.pk))
     return job
+
+
+def card_answers() -> list[str]:
+    """What a trapping card can ask for: any task kind's canonical answers."""
+    from evalsite.tasks import KINDS
+
+    return list(dict.fromkeys(a for kind in KINDS.values() for a in kind.all_canonical_answers()))
+
+
+def job_total(n_sentences: int, emotions, modalities, trap_answers) -> int:
+    """How many clips a job makes: every sentence in every emotion and modality, and each card
+    in each modality."""
+    return (n_sentences * len(emotions) + len(trap_answers)) * len(modalities)
 
 
 def voice_for(system: System):
@@ -119,6 +149,14 @@ def synthesis_job_run(job: SynthesisJob, progress=None) -> SynthesisJob:
                     job.save(update_fields=["done"])
                     if progress is not None:
                         progress.update(len(job.modalities))
+        for answer in job.trap_answers:
+            missing = [m for m in job.modalities if not trap_exists(answer, m)]
+            if missing:
+                trap_stimuli_create(answers=[answer], modalities=missing, size=job.size, voice=voice_for(job.system))
+            job.done += len(job.modalities)
+            job.save(update_fields=["done"])
+            if progress is not None:
+                progress.update(len(job.modalities))
         job.status = SynthesisJob.Status.DONE
     except Exception as error:  # the job records why it stopped; the worker carries on
         job.status, job.message = SynthesisJob.Status.FAILED, f"{type(error).__name__}: {error}"
@@ -139,6 +177,10 @@ def trap_card_lines(answer: str) -> tuple[list[str], str]:
     return ["Attention check:", f"please answer {shown}"], f"This is an attention check. Please answer {shown}."
 
 
+def trap_exists(answer: str, modality: str) -> bool:
+    return Stimulus.objects.filter(role=Stimulus.Role.TRAP, trap_answer=answer, modality=modality).exists()
+
+
 def trap_stimuli_create(*, answers: list[str], modalities: list[str], size: int = 256, voice=None) -> list[Stimulus]:
     """Trapping-card stimuli (system "attention-cards") for each answer and modality."""
     from synthesis.cards import with_card
@@ -147,7 +189,7 @@ def trap_stimuli_create(*, answers: list[str], modalities: list[str], size: int 
 
     validate_job(["neutral"], modalities, size)
     system, _ = System.objects.get_or_create(
-        slug="attention-cards", defaults={"name": "Attention-check cards", "source": System.Source.SYNTHESIZER}
+        slug=TRAP_SYSTEM, defaults={"name": "Attention-check cards", "source": System.Source.SYNTHESIZER}
     )
     synthesizer = Synthesizer(voice or voice_for(system))
     carrier = synthesizer.synthesize(CARRIER_TEXT, {"neutral": 1.0}, size=size)
@@ -185,7 +227,7 @@ def broken_stimuli_create(
 
     validate_job(emotions, modalities, size)
     system, _ = System.objects.get_or_create(
-        slug="broken-clips", defaults={"name": "Deliberately broken clips", "source": System.Source.SYNTHESIZER}
+        slug=BROKEN_SYSTEM, defaults={"name": "Deliberately broken clips", "source": System.Source.SYNTHESIZER}
     )
     synthesizer = Synthesizer(voice or voice_for(system))
     out = []

@@ -160,11 +160,18 @@ class Study(models.Model):
     stopped_at = models.DateTimeField(null=True, blank=True, editable=False)
     stopped_reason = models.TextField(blank=True, editable=False)
     settled_items = models.JSONField(default=list, blank=True, editable=False)
-    # A dry run's copy (the design page) holds simulated raters only: it never takes participants,
-    # whatever is_open says, and the admin lists it apart from real studies.
+    # A copy of a study (the design page's dry run, or the admin's "try as participant") never
+    # takes participants, whatever is_open says, and the admin lists it apart from real studies.
     dry_run_of = models.ForeignKey(
         "self", null=True, blank=True, editable=False, on_delete=models.CASCADE, related_name="dry_runs"
     )
+
+    class CopyPurpose(models.TextChoices):
+        DRY_RUN = "dry run", "dry run (simulated raters)"
+        TRY = "try", "tried by staff as a participant"
+
+    # What a copy (dry_run_of set) is for: who may start a session in it.
+    copy_purpose = models.CharField(max_length=10, choices=CopyPurpose.choices, blank=True, editable=False)
     created = models.DateTimeField(auto_now_add=True)
 
     class Meta:
@@ -200,6 +207,13 @@ class Study(models.Model):
     @property
     def accepts_participants(self) -> bool:
         return self.is_open and self.dry_run_of_id is None
+
+    def accepts(self, *, simulated: bool = False, staff: bool = False) -> bool:
+        """Whether a session may start: in an open study; in a dry run's copy for its simulated
+        raters only, and in a try copy for staff only, whatever ``is_open`` says."""
+        if self.dry_run_of_id is None:
+            return self.is_open
+        return simulated if self.copy_purpose == self.CopyPurpose.DRY_RUN else staff
 
 
 def stopping_problem(kind: str, rule: str, precision, kinds) -> tuple[str, str] | None:
@@ -299,10 +313,14 @@ class SynthesisJob(models.Model):
 
     system = models.ForeignKey(System, on_delete=models.PROTECT, limit_choices_to={"source": System.Source.SYNTHESIZER})
     sentences = models.ManyToManyField(Sentence)
-    emotions = models.JSONField(
-        default=list, help_text='Emotion names, e.g. ["happy", "sad"], or weights {"happy": 0.5, "sad": 0.5}.'
-    )
+    emotions = models.JSONField(default=list, help_text='Emotion names, e.g. ["happy", "sad"].')
     modalities = models.JSONField(default=list, help_text='Any of "av", "video", "audio".')
+    trap_answers = models.JSONField(
+        default=list,
+        blank=True,
+        help_text="Trapping cards to make as well, in each modality: the answers they ask for "
+        "(system 'attention-cards').",
+    )
     size = models.PositiveIntegerField(default=256, help_text="Frame size in pixels.")
     status = models.CharField(max_length=10, choices=Status.choices, default=Status.QUEUED)
     total = models.PositiveIntegerField(default=0)

@@ -117,3 +117,29 @@ def study_create(*, plan: StudyPlan) -> Study:
     study = Study.objects.create(**plan.study_fields)
     Item.objects.bulk_create(Item(study=study, **fields) for fields in plan.items)
     return study
+
+
+@transaction.atomic
+def study_copy(study: Study, *, purpose: Study.CopyPurpose) -> Study:
+    """A copy of ``study`` and its items under a new slug, closed to participants and linked to
+    ``study`` (``dry_run_of``), so that the admin lists it apart and no real answer lands in it.
+
+    ``purpose``: "dry run" (the design page's simulated raters) or "try" (a staff member taking
+    the study as a participant would). A try copy sends its participant to no platform: it has
+    no completion address, and ends on the completion code.
+    """
+    label = purpose.replace(" ", "-")
+    n = Study.objects.filter(slug__startswith=f"{study.slug}-{label}-").count() + 1
+    copy = Study.objects.get(pk=study.pk)
+    copy.pk = None
+    copy.slug, copy.title = f"{study.slug}-{label}-{n}", f"[{purpose} {n}] {study.title}"
+    copy.is_open, copy.dry_run_of, copy.copy_purpose = False, study, purpose
+    copy.stopped_at, copy.stopped_reason, copy.settled_items = None, "", []
+    if purpose == Study.CopyPurpose.TRY:
+        copy.platform, copy.completion_url = Study.Platform.GENERIC, ""
+    copy.save()
+    items = list(Item.objects.filter(study=study))
+    for item in items:
+        item.pk, item.study, item.complete_ratings, item.complete_swapped = None, copy, 0, 0
+    Item.objects.bulk_create(items)
+    return copy

@@ -46,7 +46,7 @@ def _stimulus_key(
     return (system, sentence, emotion, modality, role, answer)
 
 
-class _Catalogue:
+class Catalogue:
     """The stimuli in the database, found by (system, sentence, emotion, modality, role)."""
 
     def __init__(self):
@@ -207,46 +207,15 @@ def plan_study(spec: dict) -> StudyPlan:
     if not isinstance(stopping.get("adaptive", False), bool):
         problems.append("'stopping': 'adaptive' must be true or false")
 
-    catalogue = _Catalogue()
+    catalogue = Catalogue()
     kind = KINDS[kind_name]
-    items: list[dict] = []
     if "pairs" in spec and not kind.paired:
         problems.append(f"'pairs' is for paired kinds; a {kind.name} study rates each system on its own")
-    if kind.paired:  # one item per pair of systems
-        pairs = spec.get("pairs") or [list(p) for p in itertools.combinations(dict.fromkeys(systems), 2)]
-        if not isinstance(pairs, list):
-            problems.append("'pairs' must be a list of [system, system]")
-            pairs = []
-        seen: set[frozenset] = set()
-        for pair in pairs:
-            if not (isinstance(pair, list) and len(pair) == 2 and all(p in systems for p in pair)):
-                problems.append(f"pair {pair!r} must be two of the study's systems")
-                continue
-            if pair[0] == pair[1]:
-                problems.append(f"pair {pair!r} compares a system with itself")
-                continue
-            if frozenset(pair) in seen:
-                problems.append(f"pair {pair!r} is given twice (in either order)")
-                continue
-            seen.add(frozenset(pair))
-            for sentence, emotion, condition in itertools.product(sentences, emotions, conditions):
-                where = f"pair {pair[0]}/{pair[1]}"
-                ref = {"sentence": sentence, "emotion": emotion, "modality": condition}
-                first = catalogue.find(problems, where, {**ref, "system": pair[0]})
-                second = catalogue.find(problems, where, {**ref, "system": pair[1]})
-                items.append(_item(first, second, sentence, emotion, condition, ratings))
-    else:
-        for system, sentence, emotion, condition in itertools.product(systems, sentences, emotions, conditions):
-            ref = {"system": system, "sentence": sentence, "emotion": emotion, "modality": condition}
-            items.append(
-                _item(catalogue.find(problems, f"item {system}", ref), None, sentence, emotion, condition, ratings)
-            )
+    pairs = spec.get("pairs") if kind.paired else None
+    items = plan_rated_items(kind, systems, sentences, emotions, conditions, ratings, catalogue, problems, pairs=pairs)
     items += _attention_items(spec, kind, catalogue, problems)
     if not problems:  # (a stimulus not found is named already)
-        for n, item in enumerate(items):
-            fields = {k: item[k] for k in ("role", "first", "second", "emotion", "expected")}
-            for name, problem in kind.item_problems(**fields).items():
-                problems.append(f"item {n + 1} ({item['role']}) {name}: {problem}")
+        problems += item_list_problems(kind, items)
     if problems:
         raise SpecError(problems)
     sentence_ids = dict(Sentence.objects.values_list("key", "id"))
@@ -280,6 +249,74 @@ def plan_study(spec: dict) -> StudyPlan:
     return StudyPlan(study_fields, items)
 
 
+def plan_rated_items(
+    kind, systems, sentences, emotions, conditions, ratings, catalogue, problems, *, pairs=None
+) -> list[dict]:
+    """The rated items of ``systems`` x ``sentences`` x ``emotions`` x ``conditions``: one per
+    system for a single-stimulus kind, one per pair of systems (every pair, unless ``pairs``
+    names them) for a paired kind. A missing stimulus is named in ``problems``.
+
+    One planner for spec files and the admin's item generation, so both make the same items.
+    A pair's screen order is counterbalanced as its item is served (half of its raters see it
+    swapped: ``Item.complete_swapped``), so the stored order does not matter.
+    """
+    items: list[dict] = []
+    cells = list(itertools.product(sentences, emotions, conditions))
+    if not kind.paired:
+        for system, (sentence, emotion, condition) in itertools.product(systems, cells):
+            ref = {"system": system, "sentence": sentence, "emotion": emotion, "modality": condition}
+            items.append(
+                _item(catalogue.find(problems, f"item {system}", ref), None, sentence, emotion, condition, ratings)
+            )
+        return items
+    pairs = pairs or [list(p) for p in itertools.combinations(dict.fromkeys(systems), 2)]
+    if not isinstance(pairs, list):
+        problems.append("'pairs' must be a list of [system, system]")
+        return items
+    seen: set[frozenset] = set()
+    for pair in pairs:
+        if not (isinstance(pair, list) and len(pair) == 2 and all(p in systems for p in pair)):
+            problems.append(f"pair {pair!r} must be two of the study's systems")
+            continue
+        if pair[0] == pair[1]:
+            problems.append(f"pair {pair!r} compares a system with itself")
+            continue
+        if frozenset(pair) in seen:
+            problems.append(f"pair {pair!r} is given twice (in either order)")
+            continue
+        seen.add(frozenset(pair))
+        for sentence, emotion, condition in cells:
+            where = f"pair {pair[0]}/{pair[1]}"
+            ref = {"sentence": sentence, "emotion": emotion, "modality": condition}
+            first = catalogue.find(problems, where, {**ref, "system": pair[0]})
+            second = catalogue.find(problems, where, {**ref, "system": pair[1]})
+            items.append(_item(first, second, sentence, emotion, condition, ratings))
+    return items
+
+
+def item_list_problems(kind, items: list[dict]) -> list[str]:
+    """What is wrong with a study's planned items: each item by its kind's rules, and a practice
+    item that shows a clip the study also rates (the practice would then be a rated item seen
+    twice, its rating primed)."""
+    problems = []
+    for n, item in enumerate(items):
+        fields = {k: item[k] for k in ("role", "first", "second", "emotion", "expected")}
+        for name, problem in kind.item_problems(**fields).items():
+            problems.append(f"item {n + 1} ({item['role']}) {name}: {problem}")
+    rated = {s.pk for item in items if item["role"] == Item.Role.TEST for s in (item["first"], item["second"]) if s}
+    for item in items:
+        if item["role"] == Item.Role.PRACTICE and {s.pk for s in (item["first"], item["second"]) if s} & rated:
+            problems.append(practice_overlap_message(item["first"], item["second"]))
+    return problems
+
+
+def practice_overlap_message(first, second) -> str:
+    shown = " and ".join(str(s) for s in (first, second) if s)
+    return (
+        f"the practice item shows {shown}, which the study also rates; practise on a sentence the study does not rate"
+    )
+
+
 def _item(first, second, sentence, emotion, condition, target, role=Item.Role.TEST, expected=None) -> dict:
     return {
         "role": role,
@@ -293,14 +330,14 @@ def _item(first, second, sentence, emotion, condition, target, role=Item.Role.TE
     }
 
 
-def _check_item(first, second, role, expected) -> dict:
+def check_item(first, second, role, expected) -> dict:
     """An unrated item (practice, gold, trap): its emotion and condition are its stimulus's."""
     return _item(
         first, second, None, first.emotion if first else "", first.modality if first else "av", 0, role, expected
     )
 
 
-def _attention_items(spec: dict, kind, catalogue: _Catalogue, problems: list[str]) -> list[dict]:
+def _attention_items(spec: dict, kind, catalogue: Catalogue, problems: list[str]) -> list[dict]:
     """The practice item, gold items (known answers) and trapping items (a card in the clip)."""
     out: list[dict] = []
     paired = kind.paired
@@ -318,14 +355,14 @@ def _attention_items(spec: dict, kind, catalogue: _Catalogue, problems: list[str
 
     if "practice" in spec:
         first, second = stimuli("practice", spec["practice"])
-        out.append(_check_item(first, second, Item.Role.PRACTICE, None))
+        out.append(check_item(first, second, Item.Role.PRACTICE, None))
     for i, entry in enumerate(spec.get("gold", [])):
         first, second = stimuli(f"gold[{i}]", entry)
         expected = entry.get("expected") if isinstance(entry, dict) else None
         valid = kind.all_canonical_answers()
         if not isinstance(expected, list) or not expected or not all(e in valid for e in expected):
             problems.append(f"gold[{i}]: 'expected' must be a list of answers among {', '.join(valid)}")
-        out.append(_check_item(first, second, Item.Role.GOLD, expected))
+        out.append(check_item(first, second, Item.Role.GOLD, expected))
     for i, entry in enumerate(spec.get("traps", [])):
         first, second = stimuli(f"traps[{i}]", entry)
         if first is not None and first.role != Stimulus.Role.TRAP:
@@ -335,7 +372,7 @@ def _attention_items(spec: dict, kind, catalogue: _Catalogue, problems: list[str
             problems.append(
                 f"traps[{i}]: the card asks for {first.trap_answer!r}, not an answer of a {kind.name} study"
             )
-        out.append(_check_item(first, second, Item.Role.TRAP, expected))
+        out.append(check_item(first, second, Item.Role.TRAP, expected))
     return out
 
 

@@ -185,6 +185,13 @@ class TaskKind:
             out["first"] = "a trapping item shows a trapping card: choose a stimulus of role 'trap'"
         return out
 
+    # What a trapping card asks a participant of this kind to answer (blank: the first canonical answer).
+    trap_card_answer: str = ""
+
+    def card_answer(self) -> str:
+        """The answer the admin's item generation asks of a trapping card for this kind."""
+        return self.trap_card_answer or self.all_canonical_answers()[0]
+
     def trap_expected(self, card_answer: str) -> list[str] | None:
         """The canonical answers that pass a trapping item whose card asks for ``card_answer``;
         None when the card asks for something this kind cannot answer."""

@@ -24,6 +24,8 @@ class EmotionKind(TaskKind):
     choices = tuple(Choice(name, name.capitalize(), str(i + 1)) for i, name in enumerate(EMOTIONS))
     prompt = "Which emotion is the speaker expressing?"
     instructions = "You will see and/or hear a speaker saying a sentence. Choose the emotion they express."
+    # Not "neutral", the first choice and the one an inattentive participant falls back on.
+    trap_card_answer = "sad"
     offers_ci_choice = True
     power_inputs = (
         PowerInput("rate", "Expected recognition rate", "0.7"),

@@ -32,3 +32,27 @@ def test_participant_page_runs_under_the_policy(browser, live_server, clip_libra
     page.locator("#id_username").wait_for()
     assert violations == []
     context.close()
+
+
+def test_the_study_form_swaps_instructions_under_the_policy(browser, live_server, django_user_model):
+    """The admin's study form brings each kind's starting instructions with its own script (a
+    static file and a JSON block), which the enforced policy allows."""
+    from evalsite.tasks import KINDS
+
+    django_user_model.objects.create_superuser("curator", password="a-long-test-password")
+    context = browser.new_context()
+    page = context.new_page()
+    violations = []
+    page.on("console", lambda m: violations.append(m.text) if "Content Security Policy" in m.text else None)
+    page.goto(f"{live_server.url}/admin/login/?next=/admin/studies/study/add/")
+    page.fill("#id_username", "curator")
+    page.fill("#id_password", "a-long-test-password")
+    page.click("input[type=submit]")
+    page.wait_for_url(f"{live_server.url}/admin/studies/study/add/")
+    page.select_option("#id_kind", "emotion")
+    assert page.input_value("#id_instructions") == KINDS["emotion"].instructions
+    page.fill("#id_instructions", "Our own words.")
+    page.select_option("#id_kind", "realism")
+    assert page.input_value("#id_instructions") == "Our own words."  # edited text stays
+    assert violations == []
+    context.close()

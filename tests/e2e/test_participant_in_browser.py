@@ -41,7 +41,7 @@ def enter(page, live_server, study, pid="p-browser"):
 
 @pytest.mark.slow
 def test_preference_by_clicking(page, live_server, clip_library, media_root, screenshot_dir):
-    add_stimuli(clip_library, systems=["base", "full"], sentences=["s1", "s2"], emotions=["happy"], seconds=1.0)
+    add_stimuli(clip_library, systems=["base", "full"], sentences=["s0", "s1", "s2"], emotions=["happy"], seconds=1.0)
     study = create_study(
         kind="preference",
         title="Which talking face looks more natural?",
@@ -49,8 +49,8 @@ def test_preference_by_clicking(page, live_server, clip_library, media_root, scr
         sentences=["s1", "s2"],
         emotions=["happy"],
         practice={
-            "first": {"system": "base", "sentence": "s1", "emotion": "happy"},
-            "second": {"system": "full", "sentence": "s1", "emotion": "happy"},
+            "first": {"system": "base", "sentence": "s0", "emotion": "happy"},
+            "second": {"system": "full", "sentence": "s0", "emotion": "happy"},
         },
     )
     enter(page, live_server, study)

@@ -222,6 +222,7 @@ def preference_study_with_checks(library, *, ratings_per_item: int):
     """A preference study (two stimuli per item, swapped orders) with a practice item and a trap
     card: the rows that loaders and exports must tell apart from rated ones."""
     add_stimuli(library, systems=["base", "full"], sentences=["s1", "s2", "s3"], emotions=["happy", "sad"])
+    add_stimuli(library, systems=["base", "full"], sentences=["s0"], emotions=["happy"])  # for practice
     add_trap(library, system="cards", answer="angry")
     return create_study(
         kind="preference",
@@ -230,8 +231,8 @@ def preference_study_with_checks(library, *, ratings_per_item: int):
         emotions=["happy", "sad"],
         ratings_per_item=ratings_per_item,
         items_per_participant=4,
-        practice={"first": {"system": "base", "sentence": "s1", "emotion": "happy"},
-                  "second": {"system": "full", "sentence": "s1", "emotion": "happy"}},
+        practice={"first": {"system": "base", "sentence": "s0", "emotion": "happy"},
+                  "second": {"system": "full", "sentence": "s0", "emotion": "happy"}},
         traps=[{"first": {"system": "cards", "role": "trap"},
                 "second": {"system": "base", "sentence": "s2", "emotion": "sad"}}],
     )  # fmt: skip

@@ -39,7 +39,7 @@ def test_practice_checks_pairs_and_sound_are_counted(client):
     study = create_study(
         kind="preference",
         systems=["base", "full"],
-        sentences=[f"s{i}" for i in range(30)],
+        sentences=[f"s{i}" for i in range(1, 30)],
         emotions=["happy"],
         items_per_participant=20,
         practice={

@@ -34,9 +34,7 @@ def _inline_post(study, item_fields: dict) -> dict:
             value = (
                 getattr(item, f"{name}_id", None) if name in ("sentence", "first", "second") else getattr(item, name)
             )
-            data[f"items-{n}-{name}"] = (
-                "" if value is None else (value if name != "expected" else str(value).replace("'", '"'))
-            )
+            data[f"items-{n}-{name}"] = "" if value is None else value
         data[f"items-{n}-id"] = item.pk
         data[f"items-{n}-study"] = study.pk
     n = len(existing)
@@ -46,7 +44,7 @@ def _inline_post(study, item_fields: dict) -> dict:
         "emotion": "",
         "condition": "av",
         "second": "",
-        "expected": "[]",
+        "expected": [],
         "target_ratings": "5",
     }
     for name, value in {**base, **item_fields}.items():
@@ -93,9 +91,11 @@ def test_a_good_item_added_in_the_admin_is_kept(admin_client, preference, stimul
     [
         ({"second": ""}, "second", "shows two stimuli"),
         ({"second": "SAME"}, "second", "first stimulus again"),
-        ({"role": "trap", "expected": "[]"}, "expected", "answers that pass"),
-        ({"role": "gold", "expected": '["left"]'}, "expected", "among first, second, none"),
-        ({"role": "test", "expected": '["first"]'}, "expected", "only attention checks"),
+        ({"role": "trap", "expected": []}, "expected", "answers that pass"),
+        ({"role": "gold", "expected": []}, "expected", "among first, second, none"),
+        # (The page offers only the kind's answers; a forged one is refused as any bad choice.)
+        ({"role": "gold", "expected": ["left"]}, "expected", "Select a valid choice. left is not one"),
+        ({"role": "test", "expected": ["first"]}, "expected", "only attention checks"),
     ],
 )
 def test_a_broken_preference_item_is_refused_naming_the_field(

@@ -17,7 +17,7 @@ pytestmark = pytest.mark.django_db
 @pytest.fixture
 def stimuli(clip_library, media_root):
     return add_stimuli(
-        clip_library, systems=["base", "full", "original"], sentences=["s1", "s2"], emotions=["happy", "sad"]
+        clip_library, systems=["base", "full", "original"], sentences=["s1", "s2", "s0"], emotions=["happy", "sad"]
     )
 
 
@@ -147,8 +147,8 @@ def test_create_study_command_creates_the_study(stimuli, tmp_path):
                 ratings_per_item=10,
                 items_per_participant=4,
                 practice={
-                    "first": {"system": "original", "sentence": "s1", "emotion": "happy"},
-                    "second": {"system": "base", "sentence": "s1", "emotion": "happy"},
+                    "first": {"system": "original", "sentence": "s0", "emotion": "happy"},
+                    "second": {"system": "base", "sentence": "s0", "emotion": "happy"},
                 },
             )
         )
@@ -160,3 +160,23 @@ def test_create_study_command_creates_the_study(stimuli, tmp_path):
     assert study.items.filter(role=Item.Role.PRACTICE).count() == 1
     assert set(study.items.filter(role=Item.Role.TEST).values_list("target_ratings", flat=True)) == {10}
     assert "4 items x 10 ratings" in out.getvalue()
+
+
+def test_a_practice_item_that_is_also_rated_is_refused(stimuli):
+    rated_pair = {
+        "first": {"system": "base", "sentence": "s1", "emotion": "happy"},
+        "second": {"system": "full", "sentence": "s1", "emotion": "happy"},
+    }
+    with pytest.raises(SpecError) as refused:
+        plan_study(spec(practice=rated_pair))
+    assert refused.value.problems == [
+        "the practice item shows base/s1/happy/av and full/s1/happy/av, which the study also rates; "
+        "practise on a sentence the study does not rate"
+    ]
+    # One clip in common is enough: the practice would prime that clip's rating.
+    half = {**rated_pair, "second": {"system": "original", "sentence": "s1", "emotion": "happy"}}
+    with pytest.raises(SpecError, match="the practice item shows base/s1/happy/av and original"):
+        plan_study(spec(practice=half))
+    unrated = {"first": {"system": "original", "sentence": "s0", "emotion": "sad"},
+               "second": {"system": "base", "sentence": "s0", "emotion": "sad"}}  # fmt: skip
+    assert len(plan_study(spec(practice=unrated)).items) == 5
