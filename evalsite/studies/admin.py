@@ -8,7 +8,7 @@ from django.http import HttpResponseRedirect
 from django.urls import reverse
 from django.utils.html import format_html
 
-from evalsite.studies.forms import StimulusUploadForm, StudyForm, SynthesisJobForm, item_form_for
+from evalsite.studies.forms import ItemFormSet, StimulusUploadForm, StudyForm, SynthesisJobForm, item_form_for
 from evalsite.studies.models import Item, Sentence, Stimulus, Study, SynthesisJob, System
 
 
@@ -134,6 +134,7 @@ class StimulusAdmin(admin.ModelAdmin):
 
 class ItemInline(admin.TabularInline):
     model = Item
+    formset = ItemFormSet
     extra = 0
     fields = ["role", "sentence", "emotion", "condition", "first", "second", "expected", "target_ratings", "complete"]
     readonly_fields = ["complete"]

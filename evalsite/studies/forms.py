@@ -13,7 +13,7 @@ from django import forms
 from evalsite.studies.generate import Design
 from evalsite.studies.jobs import CHECK_SYSTEMS, card_answers, rated_synthesizers, validate_job
 from evalsite.studies.models import EMOTION_CHOICES, Item, Sentence, Stimulus, Study, SynthesisJob, System
-from evalsite.studies.spec import DEFAULT_CONSENT, LIMITS
+from evalsite.studies.spec import DEFAULT_CONSENT, LIMITS, practice_overlap_message
 from evalsite.tasks import KINDS
 
 CONDITION_CHOICES = Stimulus.Modality.choices
@@ -142,6 +142,24 @@ class ItemForm(forms.ModelForm):
         if blank_trap and kind and (passing := kind.trap_expected(first.trap_answer)):
             data["expected"] = self.instance.expected = passing
         return data
+
+
+class ItemFormSet(forms.BaseInlineFormSet):
+    """The study's items together: a practice item may not show a clip the study rates (the rule
+    ``spec.item_list_problems`` applies to spec files)."""
+
+    def clean(self):
+        super().clean()
+        kept = [f for f in self.forms if getattr(f, "cleaned_data", None) and not f.cleaned_data.get("DELETE")]
+
+        def shown(data) -> set[int]:
+            return {s.pk for s in (data.get("first"), data.get("second")) if s is not None}
+
+        rated = set().union(*(shown(f.cleaned_data) for f in kept if f.cleaned_data.get("role") == Item.Role.TEST))
+        for form in kept:
+            data = form.cleaned_data
+            if data.get("role") == Item.Role.PRACTICE and shown(data) & rated:
+                form.add_error("first", practice_overlap_message(data.get("first"), data.get("second")))
 
 
 def item_form_for(study: Study | None) -> type[ItemForm]:

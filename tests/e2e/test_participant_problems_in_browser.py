@@ -333,3 +333,54 @@ def test_a_silent_study_has_no_sound_check(page, live_server, clip_library, medi
     page.click("#start")
     page.wait_for_selector("#task:not([hidden])")
     assert page.locator("#sound-check").is_hidden()
+
+
+def test_refusals_of_next_and_complete_are_shown_with_a_way_forward_and_events_never_block(
+    page, live_server, clip_library, media_root
+):
+    """The other requests the page makes: fetching the next item (on Start, on Continue, after a
+    reload) and completing. Each refusal stays with its next step, and taking that step goes on;
+    a failing playback log (events) is never the participant's problem."""
+    study = realism_study(clip_library, sentences=("s1",))
+    page.route("**/api/v1/sessions/*/events", refusal(500, "internal"))
+    page.goto(f"{live_server.url}/s/{study.slug}/?participant=walker")
+    page.click("#consent-yes")
+    page.wait_for_selector("#instructions:not([hidden])")
+    steps = [
+        ("next", 429, "rate_limited", ["Try again"]),
+        ("next", 500, "internal", ["Try again", "Reload the page"]),
+        ("next", 409, "session_finished", ["Show my code"]),
+        ("complete", 404, "unknown_session", ["Start again"]),
+    ]
+    page.route("**/api/v1/sessions/*/next", refusal(429, "rate_limited"))
+    page.click("#start")
+    page.locator("#sound-check:not([hidden])").wait_for()  # the sound check, then the first item
+    digit = page.locator("#sound-check-audio").get_attribute("data-digit")
+    page.click(f"#sound-check-choices button[data-digit='{digit}']")
+    for n, (endpoint, status, code, actions) in enumerate(steps):
+        assert problem_actions(page) == actions, code
+        assert page.locator("#problem-text").inner_text().strip(), code
+        assert page.locator("#choices button").count() == 0 or page.locator("#task").is_hidden()
+        page.unroute(f"**/api/v1/sessions/*/{endpoint}")
+        if n + 1 < len(steps):
+            following = steps[n + 1]
+            page.route(f"**/api/v1/sessions/*/{following[0]}", refusal(following[1], following[2]))
+            page.locator("#problem-actions button").first.click()
+    # "Start again" forgets the session here and reloads: the browser's key brings it back.
+    page.locator("#problem-actions button").first.click()
+    page.click("#consent-yes")
+    page.locator("#task:not([hidden]), #instructions:not([hidden])").first.wait_for()
+    if page.locator("#instructions").is_visible():
+        start_items(page)
+    page.wait_for_function("document.querySelectorAll('#choices button').length == 5")
+    play_all(page)
+    wait_until_answerable(page)
+    assert page.locator("#problem").is_hidden()  # the refused playback log did not get in the way
+    page.route("**/api/v1/sessions/*/complete", refusal(500, "internal"))
+    page.locator("#choices button[data-value='3']").click()
+    assert problem_actions(page) == ["Try again", "Reload the page"]
+    page.unroute("**/api/v1/sessions/*/complete")
+    page.locator("#problem-actions button").first.click()
+    page.wait_for_selector("#done:not([hidden])")
+    assert page.locator("#completion-code").inner_text() == "C-DONE"
+    assert list(Response.objects.values_list("answer", flat=True)) == ["3"]

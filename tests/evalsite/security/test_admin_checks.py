@@ -196,3 +196,16 @@ def test_study_settings_follow_the_spec_rules_in_the_admin(admin_client, prefere
     assert answer.status_code == 200 and message in _errors(answer.content.decode())
     preference.refresh_from_db()
     assert getattr(preference, field) != (int(value) if value.isdigit() else value)
+
+
+def test_a_practice_item_showing_a_rated_clip_is_refused(admin_client, preference, stimuli):
+    rated = preference.items.get()
+    answer, added = _save(
+        admin_client, preference, role="practice", first=rated.first_id, second=stimuli["full", "sad"].pk
+    )
+    assert answer.status_code == 200 and added == 0
+    assert "which the study also rates" in _errors(answer.content.decode())
+    answer, added = _save(
+        admin_client, preference, role="practice", first=stimuli["base", "sad"].pk, second=stimuli["full", "sad"].pk
+    )
+    assert answer.status_code == 302 and added == 1, _errors(answer.content.decode())
