@@ -42,8 +42,13 @@ def import_recording(
     refine: int = 0,
     progress: Callable[[int], None] | None = None,
     on_start: Callable[[int], None] | None = None,
+    aligner: str = "pocketsphinx",
 ) -> dict:
     """Track ``video``, align its speech, and add it to the corpus at ``corpus_dir`` (created if new).
+
+    ``aligner``: how the phones are timed, ``"pocketsphinx"`` (forced alignment with its US
+    English model: ``frontend.forced``) or ``"dtw"`` (espeak-ng's speech of the transcript warped
+    onto the recording: ``frontend.alignment``, for other languages).
 
     Returns the clip's ``corpus.json`` entry. Nothing is written under ``corpus_dir`` until the
     clip is complete; a failure leaves the corpus as it was.
@@ -51,6 +56,10 @@ def import_recording(
     from synthesis.fitting.recording import track_recording
 
     _check_options(emotion, kind, split, transcript)
+    if aligner not in ALIGNERS:
+        raise ArgumentError("aligner", aligner, f"is not one of {', '.join(ALIGNERS)}")
+    if aligner == "pocketsphinx" and kind == "speech":
+        forced_aligner()  # (a missing pocketsphinx is said before the tracking, not after it)
     corpus_dir = Path(corpus_dir)
     existing = _existing_index(corpus_dir)
     if not Path(video).is_file():
@@ -75,13 +84,13 @@ def import_recording(
     text = transcript if kind == "speech" else ""
     if existing is None:
         with staged_directory(corpus_dir) as staged:
-            entry = _write_clip(staged, video, clip_id, track, size, text, emotion, kind, split)
+            entry = _write_clip(staged, video, clip_id, track, size, text, emotion, kind, split, aligner)
             index["clips"].append(entry)
             (staged / "corpus.json").write_text(json.dumps(index, indent=1))
     else:
         # Hidden inside the corpus, so that moving the files in is a rename on one file system.
         with tempfile.TemporaryDirectory(prefix=".import-", dir=corpus_dir) as work:
-            entry = _write_clip(Path(work), video, clip_id, track, size, text, emotion, kind, split)
+            entry = _write_clip(Path(work), video, clip_id, track, size, text, emotion, kind, split, aligner)
             index["clips"].append(entry)
             _add_to_corpus(Path(work), corpus_dir, index)
     return entry
@@ -148,7 +157,16 @@ def _clip_id(index: dict, kind: str, emotion: str) -> str:
 
 
 def _write_clip(
-    work: Path, video: Path, clip_id: str, track, size, transcript: str, emotion: str, kind: str, split: str
+    work: Path,
+    video: Path,
+    clip_id: str,
+    track,
+    size,
+    transcript: str,
+    emotion: str,
+    kind: str,
+    split: str,
+    aligner: str = "pocketsphinx",
 ) -> dict:
     clips = work / "clips"
     clips.mkdir()
@@ -162,7 +180,7 @@ def _write_clip(
         audio_path = clips / f"{clip_id}.wav"
         write_wav(audio_path, audio, AUDIO_RATE)
         labels_path = clips / f"{clip_id}.lab"
-        write_phone_labels(labels_path, transcript, audio, AUDIO_RATE)
+        write_phone_labels(labels_path, transcript, audio, AUDIO_RATE, aligner=aligner)
     _, frames = stream_video(video)
     written = 0
     with VideoWriter(clips / f"{clip_id}.mp4", size, track.fps, audio_path) as writer:
@@ -204,19 +222,14 @@ def _audio_of_length(video: Path, duration: float) -> np.ndarray:
     return np.pad(audio[:n], (0, max(0, n - len(audio))))
 
 
-def write_phone_labels(path: Path, transcript: str, audio: np.ndarray, sample_rate: int) -> list:
-    """Align espeak-ng's phones of ``transcript`` to ``audio`` and write them as a mono label file."""
+def write_phone_labels(
+    path: Path, transcript: str, audio: np.ndarray, sample_rate: int, *, aligner: str = "pocketsphinx"
+) -> list:
+    """Time the phones of ``transcript`` in ``audio`` with ``aligner`` and write them as a mono label file."""
     from synthesis.actor.corpus import write_labels
-    from synthesis.frontend.alignment import align_phones
-    from synthesis.frontend.analysis import merge_pauses
-    from synthesis.frontend.espeak import speak
-    from synthesis.frontend.labels import TimedPhone
 
-    reference = speak(transcript)
-    rate = reference.sample_rate
-    timed = merge_pauses([TimedPhone(p.name, p.start / rate, p.end / rate, p.word_index) for p in reference.phones])
     try:
-        aligned = align_phones(reference.audio, rate, [(p.name, p.start, p.end) for p in timed], audio, sample_rate)
+        aligned = align_transcript(transcript, audio, sample_rate, aligner=aligner)
     except ValueError as error:
         raise UsageError(
             f"the transcript's speech and the recording's cannot be aligned ({error}): check that the transcript "
@@ -225,6 +238,40 @@ def write_phone_labels(path: Path, transcript: str, audio: np.ndarray, sample_ra
     phones = [(p.name, p.start, p.end, -1) for p in aligned]
     write_labels(path, phones)
     return phones
+
+
+ALIGNERS = ("pocketsphinx", "dtw")
+_forced = None
+
+
+def forced_aligner():
+    """The process's pocketsphinx aligner, loaded on first use (``UsageError`` without pocketsphinx)."""
+    global _forced
+    if _forced is None:
+        from synthesis.frontend.forced import ForcedAligner
+
+        _forced = ForcedAligner()
+    return _forced
+
+
+def align_transcript(transcript: str, audio: np.ndarray, sample_rate: int, *, aligner: str = "pocketsphinx") -> list:
+    """The phones of ``transcript`` in ``audio`` (list of ``AlignedPhone``, contiguous over the audio).
+
+    ``"pocketsphinx"``: forced alignment with pocketsphinx's US English model (one model loaded
+    per process); ``"dtw"``: espeak-ng's speech of the transcript warped onto the recording.
+    Raises ``ValueError`` when no alignment is found.
+    """
+    if aligner == "pocketsphinx":
+        return forced_aligner().align(transcript, audio, sample_rate)
+    from synthesis.frontend.alignment import align_phones
+    from synthesis.frontend.analysis import merge_pauses
+    from synthesis.frontend.espeak import speak
+    from synthesis.frontend.labels import TimedPhone
+
+    reference = speak(transcript)
+    rate = reference.sample_rate
+    timed = merge_pauses([TimedPhone(p.name, p.start / rate, p.end / rate, p.word_index) for p in reference.phones])
+    return align_phones(reference.audio, rate, [(p.name, p.start, p.end) for p in timed], audio, sample_rate)
 
 
 def _add_to_corpus(work: Path, corpus_dir: Path, index: dict) -> None:

@@ -14,9 +14,10 @@ def add_parser(subparsers, name: str) -> None:
         name,
         help="add a recording of your own to a corpus (tracked landmarks + aligned phones)",
         description="Track every frame of VIDEO with a person-specific AAM built from the hand-labelled "
-        "frames in DIR (<frame-index>.pts, iBUG format), align espeak-ng's speech of the transcript to the "
-        "recording's audio for phone timings, and write the clip into CORPUS (created if new, added to if it "
-        "is a corpus already). build-aam, train and say then work on it (docs/corpus-format.md).",
+        "frames in DIR (<frame-index>.pts, iBUG format), time the transcript's phones in the recording's audio "
+        "(forced alignment with pocketsphinx's US English model, or --aligner dtw), and write the clip into "
+        "CORPUS (created if new, added to if it is a corpus already). build-aam, train and say then work on it "
+        "(docs/corpus-format.md).",
     )
     parser.add_argument("video", type=Path, help="video file with sound (anything ffmpeg reads)")
     parser.add_argument("--transcript", default="", help="the words spoken (needed for speech clips)")
@@ -27,6 +28,12 @@ def add_parser(subparsers, name: str) -> None:
         help="speech (default), or rotation / blink for the clips of the pose and blink modes (paper 3.1-3.2)",
     )
     parser.add_argument("--split", default="train", help="train (default) or test (held out)")
+    parser.add_argument(
+        "--aligner",
+        default="pocketsphinx",
+        help="pocketsphinx (default: forced alignment, US English), or dtw (espeak-ng's speech of the "
+        "transcript warped onto the recording, for other languages)",
+    )
     add_tracking_options(parser)
     parser.add_argument("-o", "--output", type=Path, required=True, help="corpus directory (new or existing)")
     parser.set_defaults(run=run)
@@ -50,6 +57,7 @@ def run(args: argparse.Namespace) -> int:
             refine=args.refine,
             progress=bar.tick,
             on_start=bar.start,
+            aligner=args.aligner,
         )
     tracking = entry["tracking"]
     print(

@@ -229,3 +229,37 @@ def _distances(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Euclidean distances between every row of ``a`` and of ``b``: ndarray (len(a), len(b))."""
     squared = np.sum(a**2, 1)[:, None] + np.sum(b**2, 1)[None, :] - 2 * a @ b.T
     return np.sqrt(np.maximum(squared, 0))
+
+
+def onset_errors(truth: list[tuple[str, float]], aligned: list[tuple[str, float]]) -> np.ndarray:
+    """Seconds between each phone's onset in an alignment and in the truth, for the phones the two
+    sequences share.
+
+    The sequences may differ (a dictionary's pronunciation against a synthesizer's), so they are
+    matched first, as ``difflib`` matches them: consonants by name, any vowel with any vowel
+    (aligners name vowels differently), pauses left out.
+
+    Parameters
+    ----------
+    truth, aligned : list of (name, onset seconds)
+
+    Returns
+    -------
+    ndarray of shape (n_matched,)
+        ``aligned onset - true onset`` of each matched phone.
+    """
+    import difflib
+
+    from synthesis.frontend.labels import is_pause, is_vowel
+    from synthesis.frontend.phones import normalise_phone
+
+    def spoken(phones):
+        return [(n, t) for n, t in phones if not is_pause(n)]
+
+    def token(name: str) -> str:
+        return "vowel" if is_vowel(name) else normalise_phone(name)
+
+    truth, aligned = spoken(truth), spoken(aligned)
+    matcher = difflib.SequenceMatcher(a=[token(n) for n, _ in truth], b=[token(n) for n, _ in aligned], autojunk=False)
+    errors = [aligned[b + k][1] - truth[a + k][1] for a, b, size in matcher.get_matching_blocks() for k in range(size)]
+    return np.asarray(errors, float)

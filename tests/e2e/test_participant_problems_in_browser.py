@@ -357,7 +357,7 @@ def test_refusals_of_next_and_complete_are_shown_with_a_way_forward_and_events_n
     page.locator("#sound-check:not([hidden])").wait_for()  # the sound check, then the first item
     digit = page.locator("#sound-check-audio").get_attribute("data-digit")
     page.click(f"#sound-check-choices button[data-digit='{digit}']")
-    for n, (endpoint, status, code, actions) in enumerate(steps):
+    for n, (endpoint, _status, code, actions) in enumerate(steps):
         assert problem_actions(page) == actions, code
         assert page.locator("#problem-text").inner_text().strip(), code
         assert page.locator("#choices button").count() == 0 or page.locator("#task").is_hidden()

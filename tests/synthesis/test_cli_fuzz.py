@@ -379,3 +379,6 @@ def test_import_recording_refuses_bad_options(capsys, tmp_path, small_corpus):
     refused(capsys, tmp_path, "import-recording", *common, "--emotion", "joy", expect="joy")
     refused(capsys, tmp_path, "import-recording", *common, "--split", "validation", expect="validation")
     refused(capsys, tmp_path, "import-recording", *common, "--kind", "speech", "--transcript", " ", expect="transcript")
+    refused(
+        capsys, tmp_path, "import-recording", *common, "--transcript", "Hi.", "--aligner", "mfa", expect="--aligner"
+    )
