@@ -52,8 +52,8 @@ def generate_items(model_admin):
                 else:
                     messages.success(
                         request,
-                        f"{made} items made for {study.slug!r}. Try it as a participant, then tick "
-                        "'is open' to let participants in.",
+                        f"{made} item{'' if made == 1 else 's'} made for {study.slug!r}. Try it as a "
+                        "participant, then tick 'is open' to let participants in.",
                     )
                     return HttpResponseRedirect(reverse("admin:studies_study_change", args=[study.pk]))
         context = {

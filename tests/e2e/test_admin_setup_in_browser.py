@@ -174,20 +174,32 @@ def test_broken_items_and_uploads_are_refused_at_save_beside_the_field(
         return page.locator(".errorlist").all_inner_texts()
 
     # A stimulus paired with itself; a pair without its second; a gold item with no answer.
-    for role, pair, refusal in [
-        ("test", [stimuli["base", "happy"]] * 2, "first stimulus again"),
-        ("test", [stimuli["base", "happy"]], "shows two stimuli"),
-        ("gold", [stimuli["base", "happy"], stimuli["full", "happy"]], "answers that pass"),
+    for role, pair, field, refusal in [
+        ("test", [stimuli["base", "happy"]] * 2, "second", "first stimulus again"),
+        ("test", [stimuli["base", "happy"]], "second", "shows two stimuli"),
+        ("gold", [stimuli["base", "happy"], stimuli["full", "happy"]], "expected", "answers that pass"),
     ]:
         page.goto(f"{live_server.url}{change}")
         errors = add_item(role, *pair)
-        assert any(refusal in e for e in errors), (role, errors)
+        assert refusal in page.locator(f".field-{field} .errorlist").inner_text(), (role, errors)
     page.screenshot(path=str(screenshot_dir / "admin-item-refused.png"), full_page=True)
     assert not study.items.exists()
     # A trapping card left without its answer takes the card's own: it is kept, and passable.
     page.goto(f"{live_server.url}{change}")
     assert add_item("trap", card, stimuli["full", "happy"]) == []
     assert list(study.items.values_list("expected", flat=True)) == [["first"]]
+
+    # An emotion item without its true emotion, and one contradicting its clip (made as happy).
+    emotion = Study.objects.create(
+        slug="emotions-by-hand", title="Emotion items by hand", kind="emotion", consent_text="c", instructions="i",
+        code_completed="A", code_failed_attention="B", code_no_consent="C",
+    )  # fmt: skip
+    change = f"/admin/studies/study/{emotion.pk}/change/"
+    for chosen, refusal in [("", "needs its true emotion"), ("sad", "made as happy, not sad")]:
+        page.goto(f"{live_server.url}{change}")
+        errors = add_item("test", stimuli["base", "happy"], emotion=chosen)
+        assert refusal in page.locator(".field-emotion .errorlist").inner_text(), (chosen, errors)
+    assert not emotion.items.exists()
 
     # An upload ffmpeg cannot read: refused with its reason, nothing stored.
     bad = tmp_path / "our clip.mp4"
@@ -199,3 +211,27 @@ def test_broken_items_and_uploads_are_refused_at_save_beside_the_field(
         page.click("input[name=_save]")
     assert "not a media file ffmpeg can read" in page.locator(".field-upload .errorlist").inner_text()
     assert Stimulus.objects.count() == len(made) + 1
+
+
+def test_the_set_up_pages_work_on_a_phone(browser, live_server, django_user_model, clip_library, media_root):
+    """An admin on a 390 px phone: the item generation previews and the study page gives its link."""
+    add_stimuli(clip_library, systems=["base", "full"], sentences=["s1"], emotions=["happy"])
+    study = Study.objects.create(
+        slug="on-the-go", title="Set up on a phone", kind="preference", consent_text="c", instructions="i",
+        code_completed="A", code_failed_attention="B", code_no_consent="C", is_open=False,
+    )  # fmt: skip
+    context = browser.new_context(**PHONE, bypass_csp=True)
+    page = context.new_page()
+    sign_in(page, live_server, django_user_model, f"/admin/studies/study/{study.pk}/generate/")
+    tick(page, "systems", ["base", "full"])
+    tick(page, "sentences", ["s1"])
+    tick(page, "emotions", ["happy"])
+    with page.expect_navigation():
+        page.click("input[name=_preview]")
+    assert page.locator(".count-items").inner_text() == "1"
+    with page.expect_navigation():
+        page.click("input[name=_generate]")
+    assert "1 item made" in page.locator(".messagelist").inner_text()
+    assert page.locator("#participant-link").is_visible() and page.locator("button.try-link").is_visible()
+    assert page.evaluate("document.documentElement.scrollWidth") <= 390 + 1, "the page scrolls sideways"
+    context.close()
