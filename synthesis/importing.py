@@ -31,7 +31,7 @@ AUDIO_RATE = 16000
 
 def import_recording(
     video: Path,
-    labels_dir: Path,
+    labels_dir: Path | None,
     corpus_dir: Path,
     *,
     transcript: str = "",
@@ -43,8 +43,13 @@ def import_recording(
     progress: Callable[[int], None] | None = None,
     on_start: Callable[[int], None] | None = None,
     aligner: str = "pocketsphinx",
+    label_progress: Callable[[int], None] | None = None,
+    on_label_start: Callable[[int], None] | None = None,
 ) -> dict:
     """Track ``video``, align its speech, and add it to the corpus at ``corpus_dir`` (created if new).
+
+    ``labels_dir``: hand-labelled frames (``<frame-index>.pts``); None to find landmarks with dlib
+    (``fitting.autolabel``, reporting to ``label_progress`` and ``on_label_start``).
 
     ``aligner``: how the phones are timed, ``"pocketsphinx"`` (forced alignment with its US
     English model: ``frontend.forced``) or ``"dtw"`` (espeak-ng's speech of the transcript warped
@@ -65,8 +70,14 @@ def import_recording(
     if not Path(video).is_file():
         raise UsageError(f"video {str(video)!r} does not exist")
     # What can be checked before tracking is: the labels' scheme, the video's rate and size.
-    labels = read_labelled_frames(labels_dir)
-    scheme = scheme_for(len(next(iter(labels.values()))), source=f"the labels in {labels_dir}")
+    if labels_dir is not None:
+        labels, source = read_labelled_frames(labels_dir), f"the labels in {labels_dir}"
+    else:
+        from synthesis.fitting.autolabel import automatic_labels
+
+        labels = automatic_labels(video, progress=label_progress, on_start=on_label_start)
+        source = f"the landmarks found automatically in {video}"
+    scheme = scheme_for(len(next(iter(labels.values()))), source=source)
     try:
         info = video_info(video)
     except ValueError as error:
@@ -78,7 +89,7 @@ def import_recording(
     _check_compatible(index, info["fps"], size, scheme, corpus_dir)
     clip_id = _clip_id(index, kind, emotion)
     recording = track_recording(
-        video, labels, labels_dir, model=model, refine=refine, progress=progress, on_start=on_start
+        video, labels, labels_dir or source, model=model, refine=refine, progress=progress, on_start=on_start
     )
     track = recording.track
     text = transcript if kind == "speech" else ""

@@ -14,10 +14,10 @@ def add_parser(subparsers, name: str) -> None:
         name,
         help="add a recording of your own to a corpus (tracked landmarks + aligned phones)",
         description="Track every frame of VIDEO with a person-specific AAM built from the hand-labelled "
-        "frames in DIR (<frame-index>.pts, iBUG format), time the transcript's phones in the recording's audio "
-        "(forced alignment with pocketsphinx's US English model, or --aligner dtw), and write the clip into "
-        "CORPUS (created if new, added to if it is a corpus already). build-aam, train and say then work on it "
-        "(docs/corpus-format.md).",
+        "frames in DIR (<frame-index>.pts, iBUG format) or, without --labels, from frames labelled by dlib; "
+        "time the transcript's phones in the recording's audio (forced alignment with pocketsphinx's US "
+        "English model, or --aligner dtw); and write the clip into CORPUS (created if new, added to if it is "
+        "a corpus already). build-aam, train and say then work on it (docs/corpus-format.md).",
     )
     parser.add_argument("video", type=Path, help="video file with sound (anything ffmpeg reads)")
     parser.add_argument("--transcript", default="", help="the words spoken (needed for speech clips)")
@@ -44,7 +44,7 @@ def run(args: argparse.Namespace) -> int:
     from synthesis.importing import import_recording
 
     model = model_to_fit(args)
-    with CountBar("tracking", "frame") as bar:
+    with CountBar("finding landmarks", "frame") as finding, CountBar("tracking", "frame") as bar:
         entry = import_recording(
             args.video,
             args.labels,
@@ -58,6 +58,8 @@ def run(args: argparse.Namespace) -> int:
             progress=bar.tick,
             on_start=bar.start,
             aligner=args.aligner,
+            label_progress=finding.tick,
+            on_label_start=finding.start,
         )
     tracking = entry["tracking"]
     print(

@@ -6,7 +6,7 @@ import argparse
 from pathlib import Path
 
 from synthesis.commands.build_aam import MAX_MODES
-from synthesis.commands.tracking_options import add_tracking_options, model_to_fit
+from synthesis.commands.tracking_options import add_tracking_options, labelled_frames, model_to_fit
 
 
 def add_parser(subparsers, name: str) -> None:
@@ -15,8 +15,9 @@ def add_parser(subparsers, name: str) -> None:
         help="track a face through a video with an AAM",
         description="Fit an AAM to every frame of VIDEO, warm-started from the previous frame, with "
         "failure detection and re-initialisation from a face detection. DIR holds <frame-index>.pts files "
-        "(iBUG format, frame index from 0) for a few hand-labelled frames; a person-specific AAM is built "
-        "from them unless --aam is given. Writes TRACK.npz with landmarks, params, fit_error, "
+        "(iBUG format, frame index from 0) for a few hand-labelled frames; without --labels, dlib finds the "
+        "landmarks on frames chosen to cover the video's poses and mouth shapes. A person-specific AAM is built "
+        "from the labelled frames unless --aam is given. Writes TRACK.npz with landmarks, params, fit_error, "
         "reinitialised, lost and fps (docs/cli.md).",
     )
     parser.add_argument("video", type=Path, help="video file (anything ffmpeg reads)")
@@ -35,7 +36,6 @@ def run(args: argparse.Namespace) -> int:
     from synthesis.files import check_output
     from synthesis.fitting.recording import track_recording
     from synthesis.fitting.trackfile import save_track
-    from synthesis.pointsets import read_labelled_frames
 
     if args.output.suffix != ".npz":
         raise UsageError(f"--output {str(args.output)!r} must end in .npz")
@@ -45,12 +45,12 @@ def run(args: argparse.Namespace) -> int:
     if not 1 <= args.modes <= MAX_MODES:
         raise UsageError(f"--modes {args.modes} must be from 1 to {MAX_MODES}")
     model = model_to_fit(args)
-    labels = read_labelled_frames(args.labels)
+    labels, source = labelled_frames(args)
     with CountBar("tracking", "frame") as bar:
         recording = track_recording(
             args.video,
             labels,
-            args.labels,
+            source,
             model=model,
             n_modes=args.modes,
             refine=args.refine,

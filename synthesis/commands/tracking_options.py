@@ -8,7 +8,12 @@ from pathlib import Path
 
 
 def add_tracking_options(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--labels", type=Path, required=True, help="directory of <frame-index>.pts files")
+    parser.add_argument(
+        "--labels",
+        type=Path,
+        help="directory of <frame-index>.pts files (iBUG format); without it, landmarks are found on frames "
+        "that cover the recording's poses and mouth shapes by dlib (pip install '.[landmarks]')",
+    )
     parser.add_argument("--aam", type=Path, help="fit this model instead of building one from the labels")
     parser.add_argument(
         "--refine",
@@ -17,6 +22,21 @@ def add_tracking_options(parser: argparse.ArgumentParser) -> None:
         help="alternating inverse-compositional iterations per frame after the fast fit (0-10; "
         "about 10%% lower error, about 3 ms a frame each)",
     )
+
+
+def labelled_frames(args: argparse.Namespace) -> tuple[dict, str]:
+    """The hand-labelled frames of ``--labels``, or frames labelled by dlib (with a progress bar),
+    and how to name them in messages."""
+    from synthesis.pointsets import read_labelled_frames
+
+    if args.labels is not None:
+        return read_labelled_frames(args.labels), str(args.labels)
+    from synthesis.commands.progress import CountBar
+    from synthesis.fitting.autolabel import automatic_labels
+
+    with CountBar("finding landmarks", "frame") as bar:
+        labels = automatic_labels(args.video, progress=bar.tick, on_start=bar.start)
+    return labels, f"the landmarks found automatically in {args.video}"
 
 
 def model_to_fit(args: argparse.Namespace):
