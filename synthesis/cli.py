@@ -23,7 +23,9 @@ COMMANDS: dict[str, str] = {
     "reconstruction": "synthesis.commands.reconstruction",
     "track": "synthesis.commands.track",
     "import-recording": "synthesis.commands.import_recording",
+    "import-corpus": "synthesis.commands.import_corpus",
     "train": "synthesis.commands.train",
+    "build-voice": "synthesis.commands.build_voice",
     "say": "synthesis.commands.say",
 }
 

@@ -45,11 +45,15 @@ def import_recording(
     aligner: str = "pocketsphinx",
     label_progress: Callable[[int], None] | None = None,
     on_label_start: Callable[[int], None] | None = None,
+    audio: Path | None = None,
+    source: str = "",
 ) -> dict:
     """Track ``video``, align its speech, and add it to the corpus at ``corpus_dir`` (created if new).
 
     ``labels_dir``: hand-labelled frames (``<frame-index>.pts``); None to find landmarks with dlib
-    (``fitting.autolabel``, reporting to ``label_progress`` and ``on_label_start``).
+    (``fitting.autolabel``, reporting to ``label_progress`` and ``on_label_start``). ``audio``: the
+    speech in a file of its own (as some corpora ship it), instead of the video's sound track.
+    ``source``: what the clip was imported from, kept in its entry (``import-corpus`` resumes by it).
 
     ``aligner``: how the phones are timed, ``"pocketsphinx"`` (forced alignment with its US
     English model: ``frontend.forced``) or ``"dtw"`` (espeak-ng's speech of the transcript warped
@@ -71,13 +75,13 @@ def import_recording(
         raise UsageError(f"video {str(video)!r} does not exist")
     # What can be checked before tracking is: the labels' scheme, the video's rate and size.
     if labels_dir is not None:
-        labels, source = read_labelled_frames(labels_dir), f"the labels in {labels_dir}"
+        labels, labelled_by = read_labelled_frames(labels_dir), f"the labels in {labels_dir}"
     else:
         from synthesis.fitting.autolabel import automatic_labels
 
         labels = automatic_labels(video, progress=label_progress, on_start=on_label_start)
-        source = f"the landmarks found automatically in {video}"
-    scheme = scheme_for(len(next(iter(labels.values()))), source=source)
+        labelled_by = f"the landmarks found automatically in {video}"
+    scheme = scheme_for(len(next(iter(labels.values()))), source=labelled_by)
     try:
         info = video_info(video)
     except ValueError as error:
@@ -89,22 +93,30 @@ def import_recording(
     _check_compatible(index, info["fps"], size, scheme, corpus_dir)
     clip_id = _clip_id(index, kind, emotion)
     recording = track_recording(
-        video, labels, labels_dir or source, model=model, refine=refine, progress=progress, on_start=on_start
+        video, labels, labels_dir or labelled_by, model=model, refine=refine, progress=progress, on_start=on_start
     )
     track = recording.track
     text = transcript if kind == "speech" else ""
     if existing is None:
         with staged_directory(corpus_dir) as staged:
-            entry = _write_clip(staged, video, clip_id, track, size, text, emotion, kind, split, aligner)
+            entry = _write_clip(staged, video, clip_id, track, size, text, emotion, kind, split, aligner, audio)
+            entry.update({"source": source} if source else {})
             index["clips"].append(entry)
             (staged / "corpus.json").write_text(json.dumps(index, indent=1))
     else:
         # Hidden inside the corpus, so that moving the files in is a rename on one file system.
         with tempfile.TemporaryDirectory(prefix=".import-", dir=corpus_dir) as work:
-            entry = _write_clip(Path(work), video, clip_id, track, size, text, emotion, kind, split, aligner)
+            entry = _write_clip(Path(work), video, clip_id, track, size, text, emotion, kind, split, aligner, audio)
+            entry.update({"source": source} if source else {})
             index["clips"].append(entry)
             _add_to_corpus(Path(work), corpus_dir, index)
     return entry
+
+
+def imported_sources(corpus_dir: Path) -> set[str]:
+    """The ``source`` of every clip already in the corpus at ``corpus_dir`` (none if it is new)."""
+    index = _existing_index(Path(corpus_dir))
+    return {clip["source"] for clip in (index or {}).get("clips", []) if clip.get("source")}
 
 
 def _check_options(emotion: str, kind: str, split: str, transcript: str) -> None:
@@ -178,6 +190,7 @@ def _write_clip(
     kind: str,
     split: str,
     aligner: str = "pocketsphinx",
+    audio_file: Path | None = None,
 ) -> dict:
     clips = work / "clips"
     clips.mkdir()
@@ -187,7 +200,7 @@ def _write_clip(
     audio_path = None
     labels_path = None
     if kind == "speech":
-        audio = _audio_of_length(video, duration)
+        audio = _audio_of_length(audio_file or video, duration)
         audio_path = clips / f"{clip_id}.wav"
         write_wav(audio_path, audio, AUDIO_RATE)
         labels_path = clips / f"{clip_id}.lab"

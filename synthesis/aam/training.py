@@ -186,3 +186,26 @@ def _gather(corpus: Corpus, picks: list[tuple[dict, int]], tick=None) -> Sample:
         if tick is not None:
             tick(1)
     return Sample(np.concatenate(images), np.concatenate(landmarks))
+
+
+def buildable_kind(kind: str, data: TrainingSet) -> tuple[str, str]:
+    """The kind of AAM to build from ``data``: ``kind`` itself when the data allow it, otherwise
+    the richest kind they do allow, with a note saying what is missing and what is built.
+
+    decomp and regions need the rotation and blink clips (sections 3.1-3.2); full needs them and
+    extension points (hair, ears, neck: section 3.4), which the iBUG 68-point scheme lacks.
+    """
+    missing = [name for name, clip in (("rotation", data.rotation), ("blink", data.blink)) if clip is None]
+    no_extension = kind == "full" and not len(data.extension_points)
+    if kind == "base" or not (missing or no_extension):
+        return kind, ""
+    fallback = "base" if missing else "regions"
+    lacks = [f"no {name} clip" for name in missing]
+    if no_extension:
+        lacks.append("no extension points (hair, ears, neck), as in the 68-point iBUG scheme")
+    if missing:
+        hint = "add the clips with import-recording --kind rotation / --kind blink"
+    else:
+        hint = "label in the 106-point scheme"
+    note = f"a {kind} model needs what the corpus lacks: {'; '.join(lacks)}; building {fallback} instead ({hint})"
+    return fallback, note

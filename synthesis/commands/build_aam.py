@@ -41,6 +41,7 @@ def add_parser(subparsers, name: str) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from synthesis.aam import AAM, TrainingSet, save_model
+    from synthesis.aam.training import buildable_kind
     from synthesis.corpus import Corpus
     from synthesis.errors import UsageError
     from synthesis.files import check_output
@@ -67,13 +68,19 @@ def run(args: argparse.Namespace) -> int:
             data = TrainingSet.from_corpus(corpus, args.train_frames, progress=bar)
         source = str(args.corpus)
     check_enough_frames(len(data.frames), args.modes, source)
+    kind, note = buildable_kind(args.kind, data)
+    if note:
+        import sys
+
+        print(f"note: {note}", file=sys.stderr)
+        estimator = AAM(kind, args.modes)
     try:
         model = estimator.fit(data)
     except ValueError as error:
         raise UsageError(str(error)) from error
     save_model(model, args.output)
     print(
-        f"wrote {args.output}: AAM {args.kind}, {model.n_modes} modes ({', '.join(model.mode_names_)}), "
+        f"wrote {args.output}: AAM {kind}, {model.n_modes} modes ({', '.join(model.mode_names_)}), "
         f"{model.reference_.n_pixels} pixels, built from {len(data.frames)} frames"
     )
     return 0
