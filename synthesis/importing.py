@@ -73,6 +73,8 @@ def import_recording(
     existing = _existing_index(corpus_dir)
     if not Path(video).is_file():
         raise UsageError(f"video {str(video)!r} does not exist")
+    if kind == "speech":
+        check_transcript(transcript, audio or video)
     # What can be checked before tracking is: the labels' scheme, the video's rate and size.
     if labels_dir is not None:
         labels, labelled_by = read_labelled_frames(labels_dir), f"the labels in {labels_dir}"
@@ -111,6 +113,32 @@ def import_recording(
             index["clips"].append(entry)
             _add_to_corpus(Path(work), corpus_dir, index)
     return entry
+
+
+# Word errors (of the transcript's words) above which a transcript is not what is said: the default
+# actor's synthetic speech scores 22-27% against its own sentences, an unrelated sentence near 100%.
+MISMATCH_WER = 0.85
+_recogniser = None
+
+
+def check_transcript(transcript: str, media: Path) -> None:
+    """Refuse a transcript that pocketsphinx's recogniser hardly hears in ``media``'s speech
+    (a wrong file, a shifted list) before the clip is tracked and aligned to it."""
+    global _recogniser
+    from synthesis.recognition import Recogniser, word_errors
+
+    try:
+        audio = read_audio(media, AUDIO_RATE)
+    except ValueError as error:
+        raise UsageError(f"{error}: a speech clip needs the recording's sound") from error
+    _recogniser = _recogniser or Recogniser()
+    heard = _recogniser.transcribe(audio, AUDIO_RATE)
+    errors, n = word_errors(transcript, heard)
+    if n and errors / n > MISMATCH_WER:
+        raise UsageError(
+            f"{media}: the speech does not sound like the transcript {transcript!r} (heard {heard!r}; {errors} of "
+            f"{n} words differ): check that the transcript is what is said"
+        )
 
 
 def imported_sources(corpus_dir: Path) -> set[str]:

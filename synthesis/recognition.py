@@ -45,7 +45,7 @@ class Recogniser:
         try:
             from pocketsphinx import Decoder
         except ImportError as error:
-            raise UsageError("the recogniser needs pocketsphinx: pip install -r requirements/lock-test.txt") from error
+            raise UsageError("the recogniser needs pocketsphinx: pip install pocketsphinx") from error
         self._decoder = Decoder(samprate=RECOGNISER_RATE, loglevel="FATAL")
 
     def transcribe(self, audio: np.ndarray, sample_rate: int) -> str:

@@ -85,6 +85,14 @@ def test_bad_folders_are_refused_naming_the_file(recordings, tmp_path):
     (bad / "broken.mp4").write_bytes(b"not a video")
     (bad / "clips.csv").write_text("video,transcript,emotion,kind\nbroken.mp4,Hi.,happy,speech\n")
     assert_usage_error(run("import-corpus", bad, "-o", tmp_path / "c"), "broken.mp4")
+    # A transcript that is not what is said: refused before any tracking.
+    shutil.copy(folder / "take 00.mp4", bad / "take.mp4")
+    (bad / "clips.csv").write_text(
+        "video,transcript,emotion,kind\ntake.mp4,Seven umbrellas glowed in the attic,happy,speech\n"
+    )
+    result = run("import-corpus", bad, "-o", tmp_path / "c")
+    assert result.returncode == 2 and "does not sound like the transcript" in result.stderr.strip().splitlines()[-1]
+    assert "Traceback" not in result.stderr
     result = run("import-corpus", folder, "-o", tmp_path / "c", "--layout", "voxceleb")
     assert result.returncode == 2 and "invalid choice: 'voxceleb'" in result.stderr
     assert not (tmp_path / "c").exists()  # nothing half-written

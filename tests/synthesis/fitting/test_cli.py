@@ -175,10 +175,13 @@ def test_build_aam_from_labelled_images(recording, tmp_path):
         run("build-aam", "--images", images, "-o", tmp_path / "m2.npz", "--modes", n_images),
         f"--modes {n_images} needs at least {n_images + 1} labelled frames",
     )
-    assert_usage_error(
-        run("build-aam", "--images", images, "-o", tmp_path / "m2.npz", "--kind", "decomp", "--modes", 8),
-        "rotation clip",
-    )
+    # No rotation or blink clip in a set of images: a decomp model is not possible, and the note
+    # says so and what is built instead.
+    result = run("build-aam", "--images", images, "-o", tmp_path / "m2.npz", "--kind", "decomp", "--modes", 8)
+    assert result.returncode == 0, result.stderr
+    assert "no rotation clip; no blink clip; building base instead" in result.stderr
+    assert "AAM base" in result.stdout
+    (tmp_path / "m2.npz").unlink()
     (images / "f000.pts").unlink()
     assert_usage_error(run("build-aam", "--images", images, "-o", tmp_path / "m2.npz"), "f000.png has no f000.pts")
 
