@@ -28,8 +28,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from machine import describe  # noqa: E402
 
 from synthesis.corpus import Corpus  # noqa: E402
-from synthesis.fitting.autolabel import SHARED_68_106, LandmarkDetector, automatic_labels  # noqa: E402
-from synthesis.fitting.evaluation import interocular  # noqa: E402
+from synthesis.fitting.autolabel import SHARED_68_106, LandmarkDetector, automatic_labels, shared_point_errors  # noqa: E402
 from synthesis.fitting.recording import track_recording  # noqa: E402
 from synthesis.media import stream_video  # noqa: E402
 from synthesis.pointsets import scheme_for  # noqa: E402
@@ -43,11 +42,6 @@ REGIONS = {
     "eyes": ["eye_left", "eye_right"],
     "lips": ["lips_outer", "lips_inner"],
 }
-
-
-def point_errors(found: np.ndarray, truth: np.ndarray) -> np.ndarray:
-    """(n_shared,) distances of one frame, in inter-ocular distances."""
-    return np.linalg.norm(found[A] - truth[B], axis=1) / interocular(truth, scheme_for(106).groups)
 
 
 def main() -> int:
@@ -68,10 +62,10 @@ def main() -> int:
             for index, image in enumerate(images):
                 found = detector.detect(image)
                 if found is not None:
-                    dlib_alone.append(point_errors(found, truth[index]))
+                    dlib_alone.append(shared_point_errors(found, truth[index]))
             labels = automatic_labels(video, detector=detector)
             recording = track_recording(video, labels, f"automatic landmarks of {video}")
-            tracked += [point_errors(lm, t) for lm, t in zip(recording.track.landmarks, truth, strict=True)]
+            tracked += [shared_point_errors(lm, t) for lm, t in zip(recording.track.landmarks, truth, strict=True)]
             frames += len(truth)
             if args.picture and name == "rotation clip":
                 picture(video, truth, recording.track.landmarks, args.picture)

@@ -22,7 +22,7 @@ from synthesis.corpus import CORPUS_FORMAT, Corpus
 from synthesis.errors import ArgumentError, UsageError
 from synthesis.files import check_parent, staged_directory
 from synthesis.media import VideoWriter, read_audio, stream_video, video_info, write_wav
-from synthesis.pointsets import read_labelled_frames, scheme_for
+from synthesis.pointsets import scheme_for
 
 KINDS = ("speech", "rotation", "blink")
 SPLITS = ("train", "test")
@@ -76,13 +76,9 @@ def import_recording(
     if kind == "speech":
         check_transcript(transcript, audio or video)
     # What can be checked before tracking is: the labels' scheme, the video's rate and size.
-    if labels_dir is not None:
-        labels, labelled_by = read_labelled_frames(labels_dir), f"the labels in {labels_dir}"
-    else:
-        from synthesis.fitting.autolabel import automatic_labels
+    from synthesis.fitting.autolabel import labels_for
 
-        labels = automatic_labels(video, progress=label_progress, on_start=on_label_start)
-        labelled_by = f"the landmarks found automatically in {video}"
+    labels, labelled_by = labels_for(video, labels_dir, progress=label_progress, on_start=on_label_start)
     scheme = scheme_for(len(next(iter(labels.values()))), source=labelled_by)
     try:
         info = video_info(video)

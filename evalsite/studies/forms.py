@@ -129,8 +129,9 @@ class ItemForm(forms.ModelForm):
 
     def __init__(self, *args, **kwargs):
         super().__init__(*args, **kwargs)
-        kinds = [KINDS[self.study_kind]] if self.study_kind in KINDS else list(KINDS.values())
-        answers = dict.fromkeys(a for kind in kinds for a in kind.all_canonical_answers())
+        # (Before the study has a kind, every kind's answers: the model's rules then check them.)
+        kind = KINDS.get(self.study_kind or "")
+        answers = kind.all_canonical_answers() if kind else card_answers()
         self.fields["expected"].choices = [(a, a) for a in answers]
 
     def clean(self):

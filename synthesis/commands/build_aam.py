@@ -40,8 +40,7 @@ def add_parser(subparsers, name: str) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from synthesis.aam import AAM, TrainingSet, save_model
-    from synthesis.aam.training import buildable_kind
+    from synthesis.aam import TrainingSet, save_model
     from synthesis.corpus import Corpus
     from synthesis.errors import UsageError
     from synthesis.files import check_output
@@ -53,10 +52,7 @@ def run(args: argparse.Namespace) -> int:
         raise UsageError(f"--modes {args.modes} must be from 1 to {MAX_MODES}")
     if (args.corpus is None) == (args.images is None):
         raise UsageError("give either a CORPUS directory or --images DIR, not both and not neither")
-    try:
-        estimator = AAM(args.kind, args.modes)  # its settings are checked before any frame is read
-    except ValueError as error:
-        raise UsageError(str(error)) from error
+    check_settings(args.kind, args.modes)  # before any frame is read
     if args.images is not None:
         data = TrainingSet.from_images(args.images)
         source = str(args.images)
@@ -67,23 +63,44 @@ def run(args: argparse.Namespace) -> int:
         with CountBar("reading frames", "clip") as bar:
             data = TrainingSet.from_corpus(corpus, args.train_frames, progress=bar)
         source = str(args.corpus)
-    check_enough_frames(len(data.frames), args.modes, source)
-    kind, note = buildable_kind(args.kind, data)
-    if note:
-        import sys
-
-        print(f"note: {note}", file=sys.stderr)
-        estimator = AAM(kind, args.modes)
-    try:
-        model = estimator.fit(data)
-    except ValueError as error:
-        raise UsageError(str(error)) from error
+    model = fit_buildable(data, args.kind, args.modes, source)
     save_model(model, args.output)
     print(
-        f"wrote {args.output}: AAM {kind}, {model.n_modes} modes ({', '.join(model.mode_names_)}), "
+        f"wrote {args.output}: AAM {model.kind}, {model.n_modes} modes ({', '.join(model.mode_names_)}), "
         f"{model.reference_.n_pixels} pixels, built from {len(data.frames)} frames"
     )
     return 0
+
+
+def check_settings(kind: str, n_modes: int) -> None:
+    """Refuse a kind and a number of modes that no corpus could build (too few for its semantic modes)."""
+    from synthesis.aam import AAM
+    from synthesis.errors import UsageError
+
+    try:
+        AAM(kind, n_modes)
+    except ValueError as error:
+        raise UsageError(str(error)) from error
+
+
+def fit_buildable(data, kind: str, n_modes: int, source: str):
+    """The AAM of ``kind`` built from ``data`` (a TrainingSet read from ``source``), or, when the data
+    cannot give that kind, the richest kind they can, with a note on standard error saying what
+    is missing (``training.buildable_kind``)."""
+    import sys
+
+    from synthesis.aam import AAM
+    from synthesis.aam.training import buildable_kind
+    from synthesis.errors import UsageError
+
+    check_enough_frames(len(data.frames), n_modes, source)
+    built, note = buildable_kind(kind, data)
+    if note:
+        print(f"note: {note}", file=sys.stderr)
+    try:
+        return AAM(built, n_modes).fit(data)
+    except ValueError as error:
+        raise UsageError(str(error)) from error
 
 
 def check_enough_frames(n_frames: int, n_modes: int, source: str) -> None:

@@ -6,7 +6,7 @@ import argparse
 from pathlib import Path
 
 from synthesis.aam.model import KINDS
-from synthesis.commands.build_aam import MAX_MODES, check_enough_frames
+from synthesis.commands.build_aam import MAX_MODES, check_settings, fit_buildable
 
 ARGUMENT_FLAGS = {"n_frames": "--train-frames", "mdl_factor": "--mdl"}
 
@@ -33,10 +33,7 @@ def add_parser(subparsers, name: str) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    import sys
-
-    from synthesis.aam import AAM, TrainingSet
-    from synthesis.aam.training import buildable_kind
+    from synthesis.aam import TrainingSet
     from synthesis.commands.progress import CountBar
     from synthesis.corpus import Corpus
     from synthesis.errors import UsageError
@@ -46,20 +43,14 @@ def run(args: argparse.Namespace) -> int:
     check_new_directory(args.output)
     if not 1 <= args.modes <= MAX_MODES:
         raise UsageError(f"--modes {args.modes} must be from 1 to {MAX_MODES}")
+    check_settings(args.kind, args.modes)
     corpus = Corpus.open(args.corpus)
     available = sum(c["frames"] for c in corpus.clips("speech", "train"))
     n_frames = min(args.train_frames, available)
     with CountBar("reading frames", "clip") as bar:
         data = TrainingSet.from_corpus(corpus, n_frames, progress=bar)
-    check_enough_frames(len(data.frames), args.modes, str(args.corpus))
-    kind, note = buildable_kind(args.kind, data)
-    if note:
-        print(f"note: {note}", file=sys.stderr)
-    try:
-        aam = AAM(kind, args.modes).fit(data)
-    except ValueError as error:
-        raise UsageError(str(error)) from error
-    print(f"AAM {kind}: {aam.n_modes} modes ({', '.join(aam.mode_names_)}) from {len(data.frames)} frames")
+    aam = fit_buildable(data, args.kind, args.modes, str(args.corpus))
+    print(f"AAM {aam.kind}: {aam.n_modes} modes ({', '.join(aam.mode_names_)}) from {len(data.frames)} frames")
     with CountBar("training", "step") as bar:
         voice = train_voice(args.corpus, aam, args.output, realign=args.realign, mdl_factor=args.mdl, progress=bar)
     info = voice.info

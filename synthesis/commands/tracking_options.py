@@ -27,16 +27,11 @@ def add_tracking_options(parser: argparse.ArgumentParser) -> None:
 def labelled_frames(args: argparse.Namespace) -> tuple[dict, str]:
     """The hand-labelled frames of ``--labels``, or frames labelled by dlib (with a progress bar),
     and how to name them in messages."""
-    from synthesis.pointsets import read_labelled_frames
-
-    if args.labels is not None:
-        return read_labelled_frames(args.labels), str(args.labels)
     from synthesis.commands.progress import CountBar
-    from synthesis.fitting.autolabel import automatic_labels
+    from synthesis.fitting.autolabel import labels_for
 
     with CountBar("finding landmarks", "frame") as bar:
-        labels = automatic_labels(args.video, progress=bar.tick, on_start=bar.start)
-    return labels, f"the landmarks found automatically in {args.video}"
+        return labels_for(args.video, args.labels, progress=bar.tick, on_start=bar.start)
 
 
 def model_to_fit(args: argparse.Namespace):

@@ -31,6 +31,17 @@ SHARED_68_106 = (
 )  # fmt: skip
 
 
+def shared_point_errors(found: np.ndarray, truth: np.ndarray) -> np.ndarray:
+    """How far each of the shared points of a 68-point frame ``found`` (68, 2) lies from the same
+    point of the project's 106-point ``truth`` (106, 2), as a fraction of the truth's inter-ocular
+    distance: ndarray (48,), in ``SHARED_68_106``'s order."""
+    from synthesis.fitting.evaluation import interocular
+    from synthesis.pointsets import scheme_for
+
+    ibug, ours = np.array(SHARED_68_106).T
+    return np.linalg.norm(found[ibug] - truth[ours], axis=1) / interocular(truth, scheme_for(106).groups)
+
+
 class LandmarkDetector:
     """dlib's HOG face detector and 68-point shape predictor, loaded once."""
 
@@ -99,3 +110,20 @@ def automatic_labels(
     indices = sorted(found)
     chosen = farthest_point_sample(np.stack([found[i] for i in indices]), min(n_frames, len(indices)))
     return {indices[k]: found[indices[k]] for k in sorted(chosen)}
+
+
+def labels_for(
+    video: Path,
+    labels_dir: Path | None,
+    progress: Callable[[int], None] | None = None,
+    on_start: Callable[[int], None] | None = None,
+) -> tuple[dict[int, np.ndarray], str]:
+    """The labelled frames of ``video``: the hand labels in ``labels_dir``, which win, or those
+    dlib finds (``automatic_labels``) when it is None; and how to name them in messages."""
+    if labels_dir is not None:
+        from synthesis.pointsets import read_labelled_frames
+
+        return read_labelled_frames(labels_dir), f"the labels in {labels_dir}"
+    return automatic_labels(
+        video, progress=progress, on_start=on_start
+    ), f"the landmarks found automatically in {video}"

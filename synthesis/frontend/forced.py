@@ -21,19 +21,19 @@ from scipy.signal import resample_poly
 
 from synthesis.errors import UsageError
 from synthesis.frontend.alignment import AlignedPhone
+from synthesis.frontend.festival import PHONE_MAP
 from synthesis.frontend.labels import is_vowel
 from synthesis.frontend.phones import normalise_phone, phone_class
 
 RATE = 16000  # the acoustic model's sampling rate
 FRAME = 0.01  # seconds per frame
-# ARPAbet (the model's phones) -> the project's names, as festival's radio set maps them.
-ARPABET = {
-    "AA": "A:", "AE": "a", "AH": "V", "AO": "O:", "AW": "aU", "AY": "aI", "B": "b", "CH": "tS", "D": "d",
-    "DH": "D", "EH": "E", "ER": "3:", "EY": "eI", "F": "f", "G": "g", "HH": "h", "IH": "I", "IY": "i:",
-    "JH": "dZ", "K": "k", "L": "l", "M": "m", "N": "n", "NG": "N", "OW": "oU", "OY": "OI", "P": "p", "R": "r",
-    "S": "s", "SH": "S", "T": "t", "TH": "T", "UH": "U", "UW": "u:", "V": "v", "W": "w", "Y": "j", "Z": "z",
-    "ZH": "Z",
-}  # fmt: skip
+# The acoustic model's phones (CMU's 39, ARPAbet): festival's radio set names the same phones in
+# lower case, so its map onto the project's names is the one used here.
+MODEL_PHONES = (
+    "AA", "AE", "AH", "AO", "AW", "AY", "B", "CH", "D", "DH", "EH", "ER", "EY", "F", "G", "HH", "IH", "IY", "JH",
+    "K", "L", "M", "N", "NG", "OW", "OY", "P", "R", "S", "SH", "T", "TH", "UH", "UW", "V", "W", "Y", "Z", "ZH",
+)  # fmt: skip
+ARPABET = {phone: PHONE_MAP[phone.lower()] for phone in MODEL_PHONES}
 # espeak-ng's mnemonics -> ARPAbet, for words the dictionary lacks (some are two phones).
 TO_ARPABET = {
     **{name: (arpabet,) for arpabet, name in ARPABET.items()},

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from synthesis.corpus import Corpus
-from synthesis.fitting.autolabel import SHARED_68_106, automatic_labels
+from synthesis.fitting.autolabel import SHARED_68_106, automatic_labels, shared_point_errors
 from synthesis.fitting.evaluation import interocular
 from synthesis.fitting.trackfile import load_track
 from synthesis.pointsets import scheme_for
@@ -19,14 +19,7 @@ pytest.importorskip("dlib", reason="the landmarks extra: pip install '.[landmark
 
 def shared_errors(tracked: np.ndarray, truth: np.ndarray) -> np.ndarray:
     """Per frame: mean distance over the shared points, as a fraction of the true inter-ocular distance."""
-    a, b = np.array(SHARED_68_106).T
-    groups = scheme_for(106).groups
-    return np.array(
-        [
-            np.linalg.norm(t68[a] - t106[b], axis=1).mean() / interocular(t106, groups)
-            for t68, t106 in zip(tracked, truth, strict=True)
-        ]
-    )
+    return np.array([shared_point_errors(t68, t106).mean() for t68, t106 in zip(tracked, truth, strict=True)])
 
 
 def test_shared_points_belong_to_the_same_contours():
@@ -43,6 +36,19 @@ def test_shared_points_belong_to_the_same_contours():
         pairs = [(a, b) for a, b in SHARED_68_106 if a in ibug[name]]
         assert pairs[0] == (ibug[name][0], ours[name][0])
         assert (ibug[name][len(ibug[name]) // 2], ours[name][len(ours[name]) // 2]) in pairs
+
+
+def test_shared_point_errors_against_a_known_shift():
+    import json
+
+    from synthesis.pointsets import IDENTITY_FIXTURE
+
+    truth = np.array(json.loads(IDENTITY_FIXTURE.read_text())["points"], float)
+    found = np.zeros((68, 2))
+    for a, b in SHARED_68_106:
+        found[a] = truth[b] + [3.0, 4.0]  # 5 pixels off, every shared point
+    iod = interocular(truth, scheme_for(106).groups)
+    assert shared_point_errors(found, truth) == pytest.approx(np.full(48, 5.0 / iod))
 
 
 @pytest.mark.slow
