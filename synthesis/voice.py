@@ -225,6 +225,7 @@ class Synthesizer:
         weights: dict[str, float] | np.ndarray,
         *,
         durations: str = "audio",
+        speech: bool = True,
         fps: float | None = None,
         size: int | None = None,
     ) -> Synthesis:
@@ -236,7 +237,11 @@ class Synthesizer:
         durations : {"audio", "model"}
             Phone durations from the speech synthesizer (festival's for the default actor's voices,
             espeak-ng's for the others; lips and audio agree), or from the voice's duration model
-            (for video without audio).
+            (asked for explicitly: video timed this way is not the AV clip's picture).
+        speech : bool
+            Whether the clip has sound. ``False`` keeps the speech's timing (with
+            ``durations="audio"``) but leaves the audio silent, so a video-only stimulus is frame for
+            frame the picture of its AV counterpart, and festival's voice is never run for it.
         """
         from synthesis.actor.expression import check_weight, emotion_vector, prosody_for
         from synthesis.frontend.analysis import analyse
@@ -263,9 +268,9 @@ class Synthesizer:
         # phones first, and the voice speaks in the background while the face is generated and
         # rendered (video without audio does not wait for it at all).
         utterance = analyse(text, prosody, lead_in=LEAD_IN, speak=timer or speaker)
-        speech = None
-        if timer is not None and durations == "audio":
-            speech = _background().submit(analyse, text, prosody, lead_in=LEAD_IN, speak=speaker)
+        spoken = None
+        if timer is not None and durations == "audio" and speech:
+            spoken = _background().submit(analyse, text, prosody, lead_in=LEAD_IN, speak=speaker)
         frames = phone_frames_from_times(utterance.phones, utterance.duration) if durations == "audio" else None
         static, used = generate_trajectory(
             voice.stream, voice.duration, voice.inventory, utterance.contexts, frames, lam
@@ -278,11 +283,12 @@ class Synthesizer:
         n_frames = max(int(np.ceil(seconds * fps - 1e-9)), 1)
         params = to_video_rate(static, fps, n_frames) * voice.aam.mode_sd_
         total = int(round(n_frames / fps * utterance.sample_rate))
-        if speech is not None:
+        if spoken is not None:
             # Queued behind the speech on the same worker, so it only waits for a finished future.
-            audio = _background().submit(lambda: _clip_audio(speech.result(), total, utterance.phones))
+            audio = _background().submit(lambda: _clip_audio(spoken.result(), total, utterance.phones))
         else:
-            audio = _clip_audio(utterance if durations == "audio" else None, total, utterance.phones)
+            audible = durations == "audio" and speech
+            audio = _clip_audio(utterance if audible else None, total, utterance.phones)
         size = size or int(voice.aam.backdrop_.shape[0])
         return Synthesis(params, audio, utterance.sample_rate, fps, utterance.phones, size, voice.aam)
 

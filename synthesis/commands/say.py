@@ -32,6 +32,13 @@ def add_parser(subparsers, name: str) -> None:
         default="av",
         help="av: video with speech; video: no audio track; audio: speech only (.wav or .m4a)",
     )
+    parser.add_argument(
+        "--timing",
+        choices=("speech", "model"),
+        default="speech",
+        help="speech: phone timings from the speech synthesizer, so --modality video is the AV clip's "
+        "picture, frame for frame (default); model: from the voice's duration model (video only)",
+    )
     parser.add_argument("--size", type=int, default=256, help="frame side in pixels (default 256)")
     parser.add_argument("--fps", type=float, default=25, help="frame rate (default 25)")
     parser.add_argument("-o", "--output", type=Path, required=True)
@@ -97,6 +104,11 @@ def run(args: argparse.Namespace) -> int:
     allowed = {"av": (".mp4",), "video": (".mp4",), "audio": (".wav", ".m4a")}[args.modality]
     if suffix not in allowed:
         raise UsageError(f"-o {str(args.output)!r}: --modality {args.modality} writes {' or '.join(allowed)}")
+    if args.timing == "model" and args.modality != "video":
+        raise UsageError(
+            f"--timing model with --modality {args.modality}: the duration model's timing has no speech to go "
+            "with; use it with --modality video"
+        )
     check_output(args.output, overwrite=args.overwrite)
     if not args.text.strip():
         raise UsageError("TEXT is empty: give the words to say")
@@ -115,8 +127,14 @@ def run(args: argparse.Namespace) -> int:
     else:
         voice_dir = args.voice
     synthesizer = Synthesizer(voice_dir)
-    durations = "model" if args.modality == "video" else "audio"
-    result = synthesizer.synthesize(args.text, weights, durations=durations, fps=args.fps, size=args.size)
+    result = synthesizer.synthesize(
+        args.text,
+        weights,
+        durations="model" if args.timing == "model" else "audio",
+        speech=args.modality != "video",
+        fps=args.fps,
+        size=args.size,
+    )
     write_synthesis(result, args.output, args.modality)
     print(
         f"wrote {args.output}: {result.n_frames / result.fps:.2f} s, {args.modality}, "

@@ -82,10 +82,16 @@ def test_expression_changes_the_trajectory_and_interpolates(small_voice):
     assert np.abs(mix[:n] - mid).mean() < np.abs(mix[:n] - sad[:n]).mean()
 
 
-def test_video_only_takes_durations_from_the_duration_model(small_voice):
-    result = Synthesizer(small_voice).synthesize("Five brave violinists.", {"angry": 1.0}, durations="model")
-    assert result.n_frames > 10
-    assert not result.audio.any()
+def test_video_only_is_the_av_clips_picture_unless_model_timing_is_asked(small_voice):
+    synthesizer = Synthesizer(small_voice)
+    text = "Five brave violinists."
+    av = synthesizer.synthesize(text, {"angry": 1.0})
+    video = synthesizer.synthesize(text, {"angry": 1.0}, speech=False)
+    np.testing.assert_array_equal(video.params, av.params)
+    assert av.audio.any() and not video.audio.any()
+    model = synthesizer.synthesize(text, {"angry": 1.0}, durations="model", speech=False)
+    assert model.n_frames > 10 and not model.audio.any()
+    assert model.n_frames != av.n_frames or np.abs(model.params - av.params).max() > 1e-3
 
 
 @pytest.mark.parametrize(
@@ -118,6 +124,18 @@ def test_say_writes_each_modality(small_voice, tmp_path, modality, suffix, video
     assert [p.name for p in tmp_path.iterdir()] == [out.name]
 
 
+def test_say_video_only_is_the_av_clip_muted(small_voice, tmp_path):
+    from synthesis.media import read_video
+
+    clips = {}
+    for modality in ("av", "video"):
+        clips[modality] = tmp_path / f"{modality}.mp4"
+        args = ("say", "Five brave violinists.", "--emotion", "sad", "--voice", small_voice, "--size", 128)
+        assert run(*args, "--modality", modality, "-o", clips[modality]).returncode == 0
+    np.testing.assert_array_equal(read_video(clips["video"]), read_video(clips["av"]))
+    assert probe(clips["video"])["audio_codec"] is None
+
+
 def test_say_writes_wav(small_voice, tmp_path):
     out = tmp_path / "speech.wav"
     assert run("say", "Hello there.", "--voice", small_voice, "--modality", "audio", "-o", out).returncode == 0
@@ -134,6 +152,7 @@ def test_say_writes_wav(small_voice, tmp_path):
         (["--emotion", "happy=lots"], "'lots' is not a number"),
         (["--modality", "audio"], "writes .wav or .m4a"),
         (["--size", "63"], "--size 63"),
+        (["--timing", "model"], "--timing model with --modality av"),
     ],
 )
 def test_say_bad_arguments(small_voice, tmp_path, args, fragment):
@@ -252,5 +271,7 @@ def test_video_only_never_waits_for_the_voice(small_voice, monkeypatch):
         raise AssertionError("video without audio asked for speech")
 
     monkeypatch.setattr(actor_speech_module, "actor_speech", refuse)
-    result = Synthesizer(small_voice).synthesize("Five brave violinists.", {"sad": 1.0}, durations="model")
-    assert not result.audio_pending and not result.audio.any()
+    synthesizer = Synthesizer(small_voice)
+    for durations in ("audio", "model"):
+        result = synthesizer.synthesize("Five brave violinists.", {"sad": 1.0}, durations=durations, speech=False)
+        assert not result.audio_pending and not result.audio.any()
