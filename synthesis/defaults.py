@@ -56,12 +56,15 @@ def ensure_default_voice(
     voice_dir = default_voice_dir(kind)
     if (voice_dir / "voice.json").is_file():
         try:
-            load_voice(voice_dir)
-            return voice_dir
+            current = load_voice(voice_dir).gv is not None
         except ModelFileError:
-            # A cache written by an older version of this software: rebuild it.
-            shutil.rmtree(voice_dir)
-            (VAR_DIR / "models" / f"default-{kind}.npz").unlink(missing_ok=True)
+            current = False
+        if current:
+            return voice_dir
+        # A cache written by an older version of this software (refused, or without the GV model
+        # that every voice now has): rebuild it.
+        shutil.rmtree(voice_dir)
+        (VAR_DIR / "models" / f"default-{kind}.npz").unlink(missing_ok=True)
     from synthesis.aam import AAM, TrainingSet, save_model
     from synthesis.actor.corpus import record_corpus
     from synthesis.corpus import Corpus

@@ -2,7 +2,8 @@
 turns text and expression weights into video with speech.
 
 A voice is a directory: ``voice.json`` (format, version, inventory, training facts), ``aam.npz``
-(the face model) and ``cat.npz`` (trees, cluster means, variances, weights). No pickle anywhere.
+(the face model) and ``cat.npz`` (trees, cluster means, variances, weights, and from version 2 the
+global-variance model). No pickle anywhere.
 """
 
 from __future__ import annotations
@@ -23,11 +24,12 @@ from synthesis.errors import ArgumentError, ModelFileError, UsageError
 from synthesis.files import check_format, check_new_directory, staged_directory
 from synthesis.hmm.cat import CATStream
 from synthesis.hmm.features import MODEL_RATE, to_video_rate
+from synthesis.hmm.gv import GlobalVariance
 from synthesis.hmm.tree import Tree
 from synthesis.progress import Progress
 
 VOICE_FORMAT = "vtts-voice"
-VOICE_VERSION = 1
+VOICE_VERSION = 2  # 2: the AAM stream's global-variance model (version 1 voices load without it)
 LEAD_IN = 0.2
 
 
@@ -39,6 +41,7 @@ class Voice:
     inventory: tuple[str, ...]
     fps: float
     info: dict = field(default_factory=dict)
+    gv: GlobalVariance | None = None  # of the AAM stream; None for a voice from before version 2
 
 
 def _stream_arrays(stream: CATStream, prefix: str) -> tuple[dict, dict]:
@@ -74,7 +77,10 @@ def save_voice(voice: Voice, directory: Path) -> None:
         save_model(voice.aam, temporary / "aam.npz")
         stream_arrays, stream_meta = _stream_arrays(voice.stream, "aam")
         duration_arrays, duration_meta = _stream_arrays(voice.duration, "dur")
-        np.savez(temporary / "cat.npz", **stream_arrays, **duration_arrays)
+        gv_arrays = {}
+        if voice.gv is not None:
+            gv_arrays = {"gv_cluster_log_means": voice.gv.cluster_log_means, "gv_log_variances": voice.gv.log_variances}
+        np.savez(temporary / "cat.npz", **stream_arrays, **duration_arrays, **gv_arrays)
         meta = {
             "format": VOICE_FORMAT,
             "version": VOICE_VERSION,
@@ -85,6 +91,7 @@ def save_voice(voice: Voice, directory: Path) -> None:
             "model_rate": MODEL_RATE,
             "stream": stream_meta,
             "duration": duration_meta,
+            "gv": voice.gv is not None,
             "info": voice.info,
         }
         (temporary / "voice.json").write_text(json.dumps(meta, indent=1) + "\n")
@@ -103,7 +110,7 @@ def load_voice(directory: Path) -> Voice:
         meta,
         source=meta_path,
         expected=VOICE_FORMAT,
-        versions={VOICE_VERSION},
+        versions={1, VOICE_VERSION},
         what="a voice",
         remedy="retrain the voice",
     )
@@ -114,6 +121,9 @@ def load_voice(directory: Path) -> Voice:
             arrays = {k: data[k] for k in data.files}
         stream = _stream_from(arrays, meta["stream"], "aam")
         duration = _stream_from(arrays, meta["duration"], "dur")
+        gv = None
+        if meta.get("gv"):
+            gv = GlobalVariance(arrays["gv_cluster_log_means"], arrays["gv_log_variances"])
     except (OSError, zipfile.BadZipFile, KeyError, ValueError) as error:
         raise ModelFileError(
             f"{directory / 'cat.npz'} is damaged or incomplete ({error}): retrain the voice"
@@ -122,7 +132,14 @@ def load_voice(directory: Path) -> Voice:
         raise ModelFileError(
             f"{directory}: the HMMs model {stream.means_[0][0].shape[1] // 2} parameters but the AAM has {aam.n_modes}"
         )
-    return Voice(aam, stream, duration, tuple(meta["inventory"]), float(meta["fps"]), meta.get("info") or {})
+    if gv is not None and (
+        gv.cluster_log_means.shape != (stream.n_clusters, aam.n_modes)
+        or gv.log_variances.shape != (aam.n_modes,)
+        or not (np.all(np.isfinite(gv.cluster_log_means)) and np.all(gv.log_variances > 0))
+    ):
+        raise ModelFileError(f"{directory / 'cat.npz'}: its global-variance model does not fit the voice: retrain it")
+    info = meta.get("info") or {}
+    return Voice(aam, stream, duration, tuple(meta["inventory"]), float(meta["fps"]), info, gv)
 
 
 def check_voice_meta(meta: dict, source: Path) -> None:
@@ -141,6 +158,8 @@ def check_voice_meta(meta: dict, source: Path) -> None:
         check.number(stream, "n_emotions", len(EMOTIONS), len(EMOTIONS), f"{name}.", integer=True)
         check.get(stream, "log_likelihood", list, f"{name}.")  # per training round
     check.get(meta, "info", dict, optional=True)
+    # Whether cat.npz holds a GV model: every voice from version 2 says so; version 1 had none.
+    check.get(meta, "gv", bool, optional=meta.get("version") == 1)
 
 
 @dataclass
@@ -226,6 +245,7 @@ class Synthesizer:
         *,
         durations: str = "audio",
         speech: bool = True,
+        gv: bool = True,
         fps: float | None = None,
         size: int | None = None,
     ) -> Synthesis:
@@ -273,7 +293,7 @@ class Synthesizer:
             spoken = _background().submit(analyse, text, prosody, lead_in=LEAD_IN, speak=speaker)
         frames = phone_frames_from_times(utterance.phones, utterance.duration) if durations == "audio" else None
         static, used = generate_trajectory(
-            voice.stream, voice.duration, voice.inventory, utterance.contexts, frames, lam
+            voice.stream, voice.duration, voice.inventory, utterance.contexts, frames, lam, voice.gv if gv else None
         )
         fps = fps or voice.fps
         # With espeak's timings the clip covers the whole speech, in whole frames, as a recording of
@@ -355,7 +375,7 @@ def train_voice(
     import time
 
     from synthesis.corpus import Corpus
-    from synthesis.hmm.training import N_STATES, prepare, train_streams
+    from synthesis.hmm.training import N_STATES, fit_global_variance, prepare, train_streams
 
     output = Path(output)
     check_new_directory(output)
@@ -376,6 +396,7 @@ def train_voice(
         tick = progress.tick
     data = prepare(corpus, aam, tick)
     stream, duration, _ = train_streams(data, realign=realign, mdl_factor=mdl_factor, progress=tick)
+    gv = fit_global_variance(stream, data)
     info = {
         "corpus": str(corpus_dir),
         "aam_kind": aam.kind,
@@ -391,6 +412,6 @@ def train_voice(
         # The voice speaks as its corpus was spoken (phone set, timing, voice): see speech_engine.
         "speech": "festival" if corpus.index.get("speech", "").startswith("festival") else "espeak",
     }
-    voice = Voice(aam, stream, duration, data.inventory, corpus.fps, info)
+    voice = Voice(aam, stream, duration, data.inventory, corpus.fps, info, gv)
     save_voice(voice, output)
     return voice

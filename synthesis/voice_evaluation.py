@@ -55,15 +55,23 @@ def recorded_shapes(voice: Voice, corpus: Corpus, clip: dict, pose_free: bool = 
 
 
 def generate_for_clip(
-    voice: Voice, corpus: Corpus, clip: dict, weights: np.ndarray | None = None, pose_free: bool = False
+    voice: Voice,
+    corpus: Corpus,
+    clip: dict,
+    weights: np.ndarray | None = None,
+    pose_free: bool = False,
+    gv: bool = True,
 ) -> np.ndarray:
-    """Model-frame shapes generated for a clip's own phones and timings: (frames, V, 2)."""
+    """Model-frame shapes generated for a clip's own phones and timings: (frames, V, 2); ``gv`` as
+    ``Synthesizer.synthesize``'s."""
     timed = clip_phones(corpus, clip)
     if weights is None:
         weights = np.eye(len(EMOTIONS))[EMOTIONS.index(clip["emotion"])]
     lam = expression_lambda(weights, voice.stream.weights_)
     frames = phone_frames_from_times(timed, timed[-1].end)
-    static, _ = generate_trajectory(voice.stream, voice.duration, voice.inventory, contexts(timed), frames, lam)
+    static, _ = generate_trajectory(
+        voice.stream, voice.duration, voice.inventory, contexts(timed), frames, lam, voice.gv if gv else None
+    )
     params = to_video_rate(static, corpus.fps, clip["frames"]) * voice.aam.mode_sd_
     return shapes_of(voice, params, pose_free)
 

@@ -39,6 +39,12 @@ def add_parser(subparsers, name: str) -> None:
         help="speech: phone timings from the speech synthesizer, so --modality video is the AV clip's "
         "picture, frame for frame (default); model: from the voice's duration model (video only)",
     )
+    parser.add_argument(
+        "--no-gv",
+        dest="gv",
+        action="store_false",
+        help="plain MLPG, without the voice's global-variance model (smoother, for comparison)",
+    )
     parser.add_argument("--size", type=int, default=256, help="frame side in pixels (default 256)")
     parser.add_argument("--fps", type=float, default=25, help="frame rate (default 25)")
     parser.add_argument("-o", "--output", type=Path, required=True)
@@ -127,11 +133,20 @@ def run(args: argparse.Namespace) -> int:
     else:
         voice_dir = args.voice
     synthesizer = Synthesizer(voice_dir)
+    if args.gv and synthesizer.voice.gv is None:
+        import sys
+
+        print(
+            f"note: {voice_dir} has no global-variance model (a voice from before version 2): generating with "
+            "plain MLPG; train it again for generation with GV",
+            file=sys.stderr,
+        )
     result = synthesizer.synthesize(
         args.text,
         weights,
         durations="model" if args.timing == "model" else "audio",
         speech=args.modality != "video",
+        gv=args.gv,
         fps=args.fps,
         size=args.size,
     )

@@ -11,6 +11,7 @@ from synthesis.errors import UsageError
 from synthesis.frontend.questions import answer_matrix, question_set
 from synthesis.hmm.cat import CATStream
 from synthesis.hmm.features import MODEL_RATE
+from synthesis.hmm.gv import GlobalVariance, mlpg_gv
 from synthesis.hmm.mlpg import mlpg
 
 
@@ -61,6 +62,7 @@ def generate_trajectory(
     contexts: list,
     phone_frames: list[int] | None,
     lam: np.ndarray,
+    gv: GlobalVariance | None = None,
 ) -> tuple[np.ndarray, list[int]]:
     """Static parameters at MODEL_RATE for a phone sequence.
 
@@ -70,6 +72,9 @@ def generate_trajectory(
     phone_frames : list of int, optional
         Frames of each phone (from the audio's timings); ``None`` takes them from the duration model.
     lam : ndarray of shape (1 + n_emotions,)
+    gv : GlobalVariance, optional
+        The stream's global-variance model: generation then considers the GV of the expression
+        ``lam`` (:func:`synthesis.hmm.gv.mlpg_gv`); ``None`` is plain MLPG.
 
     Returns
     -------
@@ -92,7 +97,10 @@ def generate_trajectory(
             if count:
                 means.append(np.repeat(state_means[s][0][i : i + 1], count, axis=0))
                 variances.append(np.repeat(state_means[s][1][i : i + 1], count, axis=0))
-    return mlpg(np.vstack(means), np.vstack(variances)), list(phone_frames)
+    means, variances = np.vstack(means), np.vstack(variances)
+    if gv is None:
+        return mlpg(means, variances), list(phone_frames)
+    return mlpg_gv(means, variances, gv.log_mean(lam), gv.log_variances, modelled=gv.modelled), list(phone_frames)
 
 
 def phone_frames_from_times(phones, total: float) -> list[int]:

@@ -45,6 +45,30 @@ def mlpg(means: np.ndarray, variances: np.ndarray, window: np.ndarray = DELTA_WI
     -------
     ndarray of shape (T, D)
     """
+    bands, rhs = mlpg_system(means, variances, window)
+    frames, dims = rhs.shape
+    out = np.empty((frames, dims))
+    for d in range(dims):
+        # LAPACK's banded Cholesky solve (dpbsv) directly: solveh_banded's checks cost more than
+        # the O(T) solve itself at these sizes.
+        _, solution, info = dpbsv(bands[d], rhs[:, d], lower=0, overwrite_ab=1, overwrite_b=0)
+        if info != 0:
+            raise np.linalg.LinAlgError(f"MLPG system of dimension {d} is not positive definite (info={info})")
+        out[:, d] = solution
+    return out
+
+
+def mlpg_system(
+    means: np.ndarray, variances: np.ndarray, window: np.ndarray = DELTA_WINDOW
+) -> tuple[np.ndarray, np.ndarray]:
+    """MLPG's normal equations A c = b (A = W'PW, b = W'P mu), one banded system per dimension.
+
+    Returns
+    -------
+    bands : ndarray of shape (D, 3, T)
+        A in LAPACK's upper band storage: ``bands[d, 2 - k, t] = A[t - k, t]``.
+    rhs : ndarray of shape (T, D)
+    """
     means, variances, dims = _check(means, variances)
     window = np.asarray(window, float)
     if window.shape != (3,):
@@ -80,20 +104,11 @@ def mlpg(means: np.ndarray, variances: np.ndarray, window: np.ndarray = DELTA_WI
     upper1 = dp * w_m1 * w_0 + shift(dp, 1) * w_0 * w_p1  # A[j-1, j]
     upper2 = shift(dp, 1) * w_m1 * w_p1  # A[j-2, j]
     rhs = means[:, :dims] * static_precision + shift(dpm, -1) * w_m1 + dpm * w_0 + shift(dpm, 1) * w_p1
-    # Upper band storage, one (3, T) matrix per dimension: ab[2 - k, t] = A[t - k, t].
     bands = np.zeros((dims, 3, frames))
     bands[:, 2] = diag.T
     bands[:, 1, 1:] = upper1[1:].T
     bands[:, 0, 2:] = upper2[2:].T
-    out = np.empty((frames, dims))
-    for d in range(dims):
-        # LAPACK's banded Cholesky solve (dpbsv) directly: solveh_banded's checks cost more than
-        # the O(T) solve itself at these sizes.
-        _, solution, info = dpbsv(bands[d], rhs[:, d], lower=0, overwrite_ab=1, overwrite_b=0)
-        if info != 0:
-            raise np.linalg.LinAlgError(f"MLPG system of dimension {d} is not positive definite (info={info})")
-        out[:, d] = solution
-    return out
+    return bands, rhs
 
 
 def delta_matrix(frames: int, window: np.ndarray = DELTA_WINDOW) -> np.ndarray:

@@ -16,6 +16,7 @@ from synthesis.frontend.labels import TimedPhone, contexts, transfer_words
 from synthesis.frontend.questions import answer_matrix, question_set
 from synthesis.hmm.cat import CATStream, Segments
 from synthesis.hmm.features import MODEL_RATE, to_model_rate, with_deltas
+from synthesis.hmm.gv import GlobalVariance
 from synthesis.hmm.tree import Stats
 
 N_STATES = 5
@@ -166,6 +167,16 @@ def train_streams(
         boundaries = _realign(stream, data)
     duration = CATStream(1, len(EMOTIONS), mdl_factor, min_occupancy=5.0).fit(duration_segments)
     return stream, duration, boundaries
+
+
+def fit_global_variance(stream: CATStream, data: TrainingData) -> GlobalVariance:
+    """The stream's GV model from every training sentence's static parameters (whole clips,
+    silences included, as generation sees them) in the trained CAT weights."""
+    emotion_of = {p.clip: p.emotion for p in data.phones}
+    clips = [clip for clip in data.observations if clip in emotion_of]
+    dims = next(iter(data.observations.values())).shape[1] // 2
+    trajectories = [data.observations[clip][:, :dims] for clip in clips]
+    return GlobalVariance.fit(trajectories, np.array([emotion_of[c] for c in clips]), stream.weights_)
 
 
 def _realign(stream: CATStream, data: TrainingData) -> list[np.ndarray]:

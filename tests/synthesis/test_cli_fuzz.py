@@ -154,6 +154,7 @@ def _voice_variants(small_voice: Path):
         ("emotions", "neutral"),
         ("version", "1"),
         ("model_rate", None),
+        ("gv", "yes"),
     ]:
         yield f"{field}={bad!r}", {**good, field: bad}
 

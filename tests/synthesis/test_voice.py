@@ -5,6 +5,7 @@ import json
 import numpy as np
 import pytest
 
+from synthesis import EMOTIONS
 from synthesis.errors import ModelFileError, UsageError
 from synthesis.media import probe, read_wav
 from synthesis.voice import Synthesizer, load_voice, train_voice
@@ -48,6 +49,59 @@ def test_damaged_voices_are_refused(small_voice, tmp_path):
         load_voice(broken)
     with pytest.raises(UsageError, match=r"no voice\.json"):
         load_voice(tmp_path)
+
+
+def test_generation_with_gv_reaches_each_emotions_global_variance(small_voice):
+    """Every modelled dimension's variance comes nearer the GV model's target for the expression
+    than plain MLPG's (whose variance is off either way: the small voice's few sentences are
+    shorter than this one), and the typical one within 5% (a dimension whose states' means disagree
+    with the target can hold it off: the exact 5% is tested on synthetic input in test_gv)."""
+    from synthesis.frontend.analysis import analyse
+    from synthesis.hmm.generation import expression_lambda, generate_trajectory, phone_frames_from_times
+    from synthesis.hmm.gv import global_variance
+
+    voice = load_voice(small_voice)
+    assert voice.gv.cluster_log_means.shape == (7, voice.aam.n_modes)
+    utterance = analyse("Please put the empty bottles back in the kitchen.", lead_in=0.2)
+    frames = phone_frames_from_times(utterance.phones, utterance.duration)
+    for emotion in ("angry", "sad"):
+        lam = expression_lambda(np.eye(6)[EMOTIONS.index(emotion)], voice.stream.weights_)
+        args = (voice.stream, voice.duration, voice.inventory, utterance.contexts, frames, lam)
+        plain, _ = generate_trajectory(*args)
+        with_gv, _ = generate_trajectory(*args, voice.gv)
+        target = np.exp(voice.gv.log_mean(lam))
+        moving = voice.gv.modelled & (target > 1e-3)  # held to a GV, and moving within a sentence at all
+        assert moving.sum() >= voice.aam.n_modes - 3
+        ratio = global_variance(with_gv)[moving] / target[moving]
+        plain_ratio = global_variance(plain)[moving] / target[moving]
+        assert np.all(np.abs(np.log(ratio)) <= np.abs(np.log(plain_ratio)) + 1e-9), (ratio, plain_ratio)
+        assert abs(np.median(ratio) - 1) < 0.05, ratio
+        assert np.median(np.abs(np.log(plain_ratio))) > 0.1  # MLPG alone is off (either way)
+
+
+def test_a_voice_from_before_gv_loads_and_generates_plain_mlpg(small_voice, tmp_path):
+    old = tmp_path / "old"
+    old.mkdir()
+    (old / "aam.npz").write_bytes((small_voice / "aam.npz").read_bytes())
+    with np.load(small_voice / "cat.npz") as data:
+        np.savez(old / "cat.npz", **{k: data[k] for k in data.files if not k.startswith("gv_")})
+    meta = json.loads((small_voice / "voice.json").read_text())
+    meta["version"] = 1
+    del meta["gv"]
+    (old / "voice.json").write_text(json.dumps(meta))
+    assert load_voice(old).gv is None
+    text = "Five brave violinists."
+    old_clip = Synthesizer(old).synthesize(text, {"happy": 1.0}, speech=False)
+    plain = Synthesizer(small_voice).synthesize(text, {"happy": 1.0}, speech=False, gv=False)
+    with_gv = Synthesizer(small_voice).synthesize(text, {"happy": 1.0}, speech=False)
+    np.testing.assert_allclose(old_clip.params, plain.params)
+    assert np.abs(with_gv.params - plain.params).max() > 0.05 * np.abs(plain.params).max()
+    result = run("say", text, "--voice", old, "--modality", "video", "--size", 64, "-o", tmp_path / "x.mp4")
+    assert result.returncode == 0 and "no global-variance model" in result.stderr
+    meta["version"], meta["gv"] = 2, True  # claims a GV model that cat.npz lacks
+    (old / "voice.json").write_text(json.dumps(meta))
+    with pytest.raises(ModelFileError, match=r"cat\.npz"):
+        load_voice(old)
 
 
 def test_training_refuses_an_existing_output(small_corpus, small_voice):
