@@ -3,7 +3,9 @@
     .venv/bin/python benchmarks/mlpg_speed.py [--frames 1000] [--dims 17] [--repeats 300]
 
 Both on one core with one BLAS thread. nnmnkwii is installed on first use into its own venv
-under var/peers/nnmnkwii. Target (issue 5): within 1.5x of nnmnkwii.
+under var/peers/nnmnkwii. Target (issue 5): within 1.5x of nnmnkwii. Beside them, generation
+with global variance (``mlpg_gv``, which nnmnkwii does not have) asked for twice MLPG's variance,
+its extra cost over plain MLPG (issue 18).
 """
 
 from __future__ import annotations
@@ -35,6 +37,7 @@ def main() -> None:
     import numpy as np
     from machine import describe
 
+    from synthesis.hmm.gv import global_variance, mlpg_gv
     from synthesis.hmm.mlpg import mlpg, mlpg_dense
 
     rng = np.random.default_rng(0)
@@ -46,6 +49,13 @@ def main() -> None:
         mlpg(means, variances)
     ours_s = (time.perf_counter() - start) / args.repeats
     dense_error = float(np.abs(ours - mlpg_dense(means, variances)).max())
+    target = np.log(2 * global_variance(ours))
+    spread = np.full(args.dims, 0.1)
+    start = time.perf_counter()
+    for _ in range(max(args.repeats // 10, 3)):
+        with_gv = mlpg_gv(means, variances, target, spread)
+    gv_s = (time.perf_counter() - start) / max(args.repeats // 10, 3)
+    gv_reached = float(np.median(global_variance(with_gv) / np.exp(target)))
     python = PEER / "bin" / "python"
     if not python.exists():
         subprocess.run([sys.executable, "-m", "venv", str(PEER)], check=True)
@@ -72,6 +82,10 @@ def main() -> None:
     print(f"date: {datetime.date.today()}  machine: {describe()}  (one core, one BLAS thread)")
     print(f"input: {args.frames} frames x {args.dims} dims (statics + deltas, random means, variances in [0.1, 1])")
     print(f"ours (banded Cholesky, dpbsv): {ours_s * 1e3:.3f} ms   max |ours - dense solve| = {dense_error:.2e}")
+    print(
+        f"ours with GV (mlpg_gv):        {gv_s * 1e3:.3f} ms   {gv_s / ours_s:.1f}x plain MLPG; median variance "
+        f"reached {100 * gv_reached:.1f}% of its target"
+    )
     if peer:
         print(
             f"nnmnkwii mlpg:                 {peer['seconds'] * 1e3:.3f} ms   ratio ours/nnmnkwii = "

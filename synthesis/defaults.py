@@ -56,13 +56,14 @@ def ensure_default_voice(
     voice_dir = default_voice_dir(kind)
     if (voice_dir / "voice.json").is_file():
         try:
-            current = load_voice(voice_dir).gv is not None
+            cached = load_voice(voice_dir)
+            current = cached.gv is not None and cached.aam.backdrop_layers is not None
         except ModelFileError:
             current = False
         if current:
             return voice_dir
         # A cache written by an older version of this software (refused, or without the GV model
-        # that every voice now has): rebuild it.
+        # and the backdrop layers that every voice now has): rebuild it.
         shutil.rmtree(voice_dir)
         (VAR_DIR / "models" / f"default-{kind}.npz").unlink(missing_ok=True)
     from synthesis.aam import AAM, TrainingSet, save_model

@@ -22,7 +22,7 @@ from synthesis.geometry import triangles_inside
 
 FORMAT = "vtts-aam"
 # 2: the extension frame is laid out in the face frame's coordinates (whole-pixel shift).
-VERSION = 2
+VERSION = 3  # 3: the backdrop's head layer and alpha (a version 2 model loads with one still backdrop)
 
 
 def save_model(model: AAM, path: Path) -> None:
@@ -35,6 +35,11 @@ def save_model(model: AAM, path: Path) -> None:
         "point_index": model.point_index_,
         "placement": model.placement_,
         "backdrop": model.backdrop_,
+        **(
+            {"head_layer": model.head_layer_, "head_alpha": model.head_alpha_}
+            if model.backdrop_layers is not None
+            else {}
+        ),
         "mode_sd": model.mode_sd_,
         "training_params": model.training_params_,
     }
@@ -93,7 +98,7 @@ def load_model(path: Path) -> AAM:
         noun="model",
         what="an AAM model",
         expected=FORMAT,
-        versions={VERSION},
+        versions={2, VERSION},
         make="build one with build-aam",
         remedy="rebuild it with build-aam",
     )
@@ -124,6 +129,11 @@ def _assemble(meta: dict, arrays: dict) -> AAM:
     model.point_index_ = arrays["point_index"].astype(int)
     model.placement_ = arrays["placement"]
     model.backdrop_ = arrays["backdrop"]
+    model.head_layer_ = model.head_alpha_ = None
+    if meta["version"] >= 3:
+        model.head_layer_, model.head_alpha_ = arrays["head_layer"], arrays["head_alpha"]
+        if model.head_layer_.shape != model.backdrop_.shape or model.head_alpha_.shape != model.backdrop_.shape[:2]:
+            raise ValueError("the backdrop's head layer does not match its plate")
     model.mode_sd_ = arrays["mode_sd"]
     model.training_params_ = arrays["training_params"]
     model.shape_weight_ = float(meta["shape_weight"])

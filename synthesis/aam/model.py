@@ -11,6 +11,7 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
+from synthesis.aam.backdrop import BackdropLayers
 from synthesis.aam.decomposition import (
     AVERAGE,
     LAPLACIAN,
@@ -27,6 +28,7 @@ from synthesis.aam.reference import ReferenceFrame
 from synthesis.aam.teeth import StaticTeeth
 from synthesis.aam.training import Sample, TrainingSet
 from synthesis.geometry import constrained_delaunay, mesh_box, triangles_inside, warp_into
+from synthesis.geometry.warp import rasterise
 
 KINDS = ("base", "decomp", "regions", "full")
 OPENINGS = ("eye_left", "eye_right", "lips_inner")
@@ -126,12 +128,32 @@ class AAM:
         self.encoder_ = joint_encoder(self.shape_modes_, self.appearance_modes_, self.shape_weight_)
         self.training_params_ = self.encode_normalised(norm_shapes, appearances)
         self.mode_sd_ = np.maximum(self.training_params_.std(0), 1e-9)
-        self.backdrop_ = np.round(frames.images.mean(0)).astype(np.uint8)
+        self._fit_backdrop(data)
         self.teeth_ = self.extension_ = None
         if self.kind == "full":
             self._extend(data, transforms, offset)
             self.teeth_ = StaticTeeth.from_frames(self, frames)
         return self
+
+    def _fit_backdrop(self, data: TrainingSet) -> None:
+        """The plate, head layer and alpha around the face (``backdrop.BackdropLayers``), from
+        every training frame (the rotation clip's turns tell the head from the world best)."""
+        samples = [s for s in (data.frames, data.rotation, data.blink) if s is not None]
+        images = np.concatenate([s.images for s in samples])
+        points = np.concatenate([s.landmarks[:, self.point_index_] for s in samples])
+        placements = np.stack([invert(similarity(p, self.mean_shape_)) for p in points])
+        height, width = images.shape[1:3]
+        face = rasterise(apply(self.placement_, self.mean_shape_), self.reference_.triangles, (height, width)) >= 0
+        layers = BackdropLayers.fit(images, placements, self.placement_, face)
+        self.backdrop_, self.head_layer_, self.head_alpha_ = layers.plate, layers.head, layers.alpha
+
+    @property
+    def backdrop_layers(self) -> BackdropLayers | None:
+        """The backdrop's layers, or None for a model from before them (its ``backdrop_`` is one
+        still frame)."""
+        if getattr(self, "head_layer_", None) is None:
+            return None
+        return BackdropLayers(self.backdrop_, self.head_layer_, self.head_alpha_, self.placement_)
 
     def _opening_constraints(self):
         pairs = []
@@ -338,7 +360,7 @@ class AAM:
         -------
         ndarray of shape (height, width, 3), uint8
         """
-        backdrop, backdrop_float, scale = self._backdrop(size)
+        backdrop, backdrop_float, scale = self._backdrop(size, placement)
         if placement is None:
             placement = self.placement_ * scale
         params = np.asarray(params, float)
@@ -397,18 +419,29 @@ class AAM:
             for p, texture in zip(chunk, self.textures(chunk), strict=True):
                 yield self.render(p, size, texture=texture)
 
-    def _backdrop(self, size=None) -> tuple[np.ndarray, np.ndarray, float]:
-        """The backdrop at an output size: uint8 (H, W, 3), float32 (H, W, 3), and the scale from
-        the training frames' size. Cached per size, since every frame of a clip starts from it."""
+    def _backdrop(self, size=None, placement: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, float]:
+        """The backdrop of a frame at an output size with its face at ``placement`` (None: the
+        model's own, scaled): uint8 (H, W, 3), float32 (H, W, 3), and the scale from the training
+        frames' size. Cached per size at the model's own placement, which every frame of a
+        synthesised clip uses (head pose is in the parameters)."""
         if size is None:
             size = (self.backdrop_.shape[1], self.backdrop_.shape[0])
-        width, height = (size, size) if np.isscalar(size) else size
+        width, height = (int(size), int(size)) if np.isscalar(size) else (int(size[0]), int(size[1]))
+        scale = width / self.backdrop_.shape[1]
+        layers = self.backdrop_layers
+        if placement is not None and layers is not None:
+            composed = layers.compose(placement, (width, height))
+            return cv2.convertScaleAbs(composed), composed, scale
         cache = self.__dict__.setdefault("_backdrop_cache", {})
         if (width, height) not in cache:
-            backdrop = self.backdrop_
-            if (width, height) != (backdrop.shape[1], backdrop.shape[0]):
-                backdrop = cv2.resize(backdrop, (int(width), int(height)), interpolation=cv2.INTER_AREA)
-            cache[(width, height)] = (backdrop, backdrop.astype(np.float32), width / self.backdrop_.shape[1])
+            if layers is not None:
+                composed = layers.compose(None, (width, height))
+                cache[(width, height)] = (cv2.convertScaleAbs(composed), composed, scale)
+            else:
+                backdrop = self.backdrop_
+                if (width, height) != (backdrop.shape[1], backdrop.shape[0]):
+                    backdrop = cv2.resize(backdrop, (width, height), interpolation=cv2.INTER_AREA)
+                cache[(width, height)] = (backdrop, backdrop.astype(np.float32), scale)
         return cache[(width, height)]
 
     def _texture_basis(self) -> dict:

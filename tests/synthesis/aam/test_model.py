@@ -1,5 +1,6 @@
 """The four AAMs built from the small recorded corpus."""
 
+import cv2
 import numpy as np
 import pytest
 from numpy.testing import assert_allclose
@@ -218,3 +219,50 @@ def test_bad_options_name_the_value():
         AAM("fancy")
     with pytest.raises(ValueError, match="n_modes=3"):
         AAM("regions", n_modes=3)
+
+
+def test_a_model_from_before_the_backdrop_layers_loads_with_its_still_backdrop(models, tmp_path):
+    import json
+
+    path = tmp_path / "model.npz"
+    save_model(models["base"], path)
+    with np.load(path, allow_pickle=False) as data:
+        arrays = {k: data[k] for k in data.files if k not in ("head_layer", "head_alpha")}
+    meta = json.loads(str(arrays["__meta__"]))
+    meta["version"] = 2
+    arrays["__meta__"] = np.array(json.dumps(meta))
+    np.savez(path, **arrays)
+    old = load_model(path)
+    assert old.backdrop_layers is None and models["base"].backdrop_layers is not None
+    from synthesis.aam.fidelity import region_masks
+
+    params = np.zeros(old.n_modes)
+    frame = old.render(params)
+    height, width = frame.shape[:2]
+    face = region_masks(old, params, old.placement_, (width, height))["face"]
+    outside = ~cv2.dilate(face.astype(np.uint8), np.ones((5, 5), np.uint8)).astype(bool)
+    assert np.array_equal(frame[outside], old.backdrop_[outside])
+    assert not np.array_equal(models["base"].render(params)[outside], old.backdrop_[outside])
+
+
+def test_the_backdrop_moves_the_hair_with_the_face(models, corpus):
+    """A held-out frame rendered back at its own placement: with the head layer, the hair and neck
+    follow the face, so the frame is nearer the recording (SSIM over the head) than with the
+    plate alone, and the head's outline against the backdrop is no worse than the rest."""
+    from synthesis.aam.fidelity import frame_fidelity
+
+    model = models["base"]
+    clip = corpus.clips("speech", "test")[0]
+    frames, landmarks = corpus.frames(clip), corpus.landmarks(clip)
+    layered, still = [], []
+    for i in range(0, len(frames), 10):
+        layered.append(frame_fidelity(model, frames[i], landmarks[i]))
+        layers = model.head_layer_
+        model.head_layer_ = None
+        try:
+            still.append(frame_fidelity(model, frames[i], landmarks[i]))
+        finally:
+            model.head_layer_ = layers
+            model.__dict__.pop("_backdrop_cache", None)
+    assert np.mean([f.ssim for f in layered]) > np.mean([f.ssim for f in still]) + 0.02
+    assert np.mean([f.bands["backdrop"] for f in layered]) < 0.8 * np.mean([f.bands["backdrop"] for f in still])

@@ -33,7 +33,7 @@ def test_image_pyramid_halves_by_gaussian_smoothing():
 def test_fits_a_rendered_model_instance_from_a_perturbed_start(small_model, small_fitter, rng):
     # An image the model can explain exactly: its own rendering, whose vertices are known.
     model = small_model[2]
-    worst = 0.0
+    worst, residuals = 0.0, []
     for _ in range(5):
         params = rng.standard_normal(model.n_modes) * model.mode_sd_ * 0.7
         image = model.render(params)
@@ -42,8 +42,11 @@ def test_fits_a_rendered_model_instance_from_a_perturbed_start(small_model, smal
         assert np.abs(start - truth).mean() > 1.0  # the start is really off
         result = small_fitter.align(image, start)
         worst = max(worst, float(np.linalg.norm(result.shape - truth, axis=1).mean()))
-        assert result.residual < 5.0
-    assert worst < 0.4  # pixels, at 160 x 160
+        # as good a fit as the truth itself (the rendered image's ring of edge pixels, where the
+        # face meets the backdrop, keeps neither at zero)
+        residuals.append(result.residual / small_fitter.residual(image, truth))
+    assert worst < 0.4, residuals  # pixels, at 160 x 160
+    assert max(residuals) < 1.25, residuals
 
 
 def test_fit_residual_is_low_at_the_truth_and_high_far_from_it(small_model, small_fitter):
