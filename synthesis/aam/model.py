@@ -386,13 +386,13 @@ class AAM:
         x0, y0, x1, y1 = box
         region = backdrop_float[y0:y1, x0:x1].copy()
         origin = np.array([x0, y0], float)
-        skip = None
+        warp_into(region, texture, basis["src"], dst - origin, basis["triangles"])
         if self.teeth_ is not None:
+            # The teeth over the face's own mouth texture, inside the inner lips only and in
+            # proportion to how far the lips are apart (StaticTeeth.opacity).
             to_region = placement.copy()
             to_region[:, 2] -= origin
             self.teeth_.paint(region, shape, to_region)
-            skip = self.openings_.get("lips_inner")
-        warp_into(region, texture, basis["src"], dst - origin, basis["triangles"], skip=skip)
         # Negative values (extrapolated appearance) clip to 0 first; convertScaleAbs then rounds and
         # saturates at 255 in one pass.
         frame[y0:y1, x0:x1] = cv2.convertScaleAbs(cv2.max(region, 0.0))

@@ -165,6 +165,30 @@ def test_full_model_shows_teeth_only_when_the_mouth_opens(models):
     assert (opened < 60).mean() > 3 * (shut < 60).mean()
 
 
+def test_teeth_fade_in_as_the_lips_part_and_leave_no_rim_when_they_meet(models):
+    """Barely parted lips render as the face's own texture (no dark rim of cavity round the
+    mouth); a wide opening shows the static teeth; in between they are partly drawn."""
+    full = models["full"]
+    teeth = full.teeth_
+    inner = full.groups_["lips_inner"]
+    upper, lower = inner[1:6], inner[11:6:-1]
+    shapes = [full.decode(p)[0] for p in full.training_params_]
+    gaps = np.array([np.mean(s[lower, 1] - s[upper, 1]) for s in shapes])
+    opacities = np.array([teeth.opacity(s) for s in shapes])
+    assert np.all(np.diff(opacities[np.argsort(gaps)]) >= -1e-12)  # more open, more teeth
+    shut, wide = int(np.argmin(gaps)), int(np.argmax(gaps))
+    assert opacities[shut] == 0 and opacities[wide] == 1
+    without = models["full"].render(full.training_params_[shut])
+    full.teeth_ = None
+    try:
+        bare = full.render(full.training_params_[shut])
+        bare_open = full.render(full.training_params_[wide])
+    finally:
+        full.teeth_ = teeth
+    assert np.array_equal(without, bare)
+    assert np.abs(full.render(full.training_params_[wide]).astype(int) - bare_open).max() > 40
+
+
 @pytest.mark.parametrize("kind", ["base", "full"])
 def test_model_files_round_trip_without_pickle(models, training, tmp_path, kind):
     path = tmp_path / f"{kind}.npz"
