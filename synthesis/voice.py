@@ -14,6 +14,7 @@ import zipfile
 from collections.abc import Iterator
 from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass, field
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -26,6 +27,7 @@ from synthesis.hmm.cat import CATStream
 from synthesis.hmm.features import MODEL_RATE, to_video_rate
 from synthesis.hmm.gv import GlobalVariance
 from synthesis.hmm.tree import Tree
+from synthesis.lip_closure import keep_closures
 from synthesis.progress import Progress
 
 VOICE_FORMAT = "vtts-voice"
@@ -293,7 +295,14 @@ class Synthesizer:
             spoken = _background().submit(analyse, text, prosody, lead_in=LEAD_IN, speak=speaker)
         frames = phone_frames_from_times(utterance.phones, utterance.duration) if durations == "audio" else None
         static, used = generate_trajectory(
-            voice.stream, voice.duration, voice.inventory, utterance.contexts, frames, lam, voice.gv if gv else None
+            voice.stream,
+            voice.duration,
+            voice.inventory,
+            utterance.contexts,
+            frames,
+            lam,
+            voice.gv if gv else None,
+            partial(keep_closures, voice.aam),
         )
         fps = fps or voice.fps
         # With espeak's timings the clip covers the whole speech, in whole frames, as a recording of

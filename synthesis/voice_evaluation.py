@@ -10,6 +10,7 @@ emotion of synthesised clips.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import partial
 
 import numpy as np
 
@@ -19,6 +20,7 @@ from synthesis.frontend.labels import contexts
 from synthesis.hmm.features import to_video_rate
 from synthesis.hmm.generation import expression_lambda, generate_trajectory, phone_frames_from_times
 from synthesis.hmm.training import clip_phones
+from synthesis.lip_closure import keep_closures
 from synthesis.voice import Voice
 
 BASELINE_POINTS = 10
@@ -69,8 +71,10 @@ def generate_for_clip(
         weights = np.eye(len(EMOTIONS))[EMOTIONS.index(clip["emotion"])]
     lam = expression_lambda(weights, voice.stream.weights_)
     frames = phone_frames_from_times(timed, timed[-1].end)
+    gv_model = voice.gv if gv else None
+    closures = partial(keep_closures, voice.aam)
     static, _ = generate_trajectory(
-        voice.stream, voice.duration, voice.inventory, contexts(timed), frames, lam, voice.gv if gv else None
+        voice.stream, voice.duration, voice.inventory, contexts(timed), frames, lam, gv_model, closures
     )
     params = to_video_rate(static, corpus.fps, clip["frames"]) * voice.aam.mode_sd_
     return shapes_of(voice, params, pose_free)

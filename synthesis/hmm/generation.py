@@ -3,15 +3,17 @@
 from __future__ import annotations
 
 import itertools
+from collections.abc import Callable
 
 import numpy as np
 
 from synthesis import EMOTIONS
 from synthesis.errors import UsageError
+from synthesis.frontend.labels import PAUSE
 from synthesis.frontend.questions import answer_matrix, question_set
 from synthesis.hmm.cat import CATStream
 from synthesis.hmm.features import MODEL_RATE
-from synthesis.hmm.gv import GlobalVariance, mlpg_gv
+from synthesis.hmm.gv import GlobalVariance, mlpg_gv, speech_frames
 from synthesis.hmm.mlpg import mlpg
 
 
@@ -63,6 +65,7 @@ def generate_trajectory(
     phone_frames: list[int] | None,
     lam: np.ndarray,
     gv: GlobalVariance | None = None,
+    constrain: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = None,
 ) -> tuple[np.ndarray, list[int]]:
     """Static parameters at MODEL_RATE for a phone sequence.
 
@@ -75,6 +78,9 @@ def generate_trajectory(
     gv : GlobalVariance, optional
         The stream's global-variance model: generation then considers the GV of the expression
         ``lam`` (:func:`synthesis.hmm.gv.mlpg_gv`); ``None`` is plain MLPG.
+    constrain : callable, optional
+        ``constrain(plain, with_gv)`` -> trajectory: what GV may not change, applied to its result
+        with plain MLPG's beside it (``synthesis.lip_closure.keep_closures``: the lips' closures).
 
     Returns
     -------
@@ -98,9 +104,16 @@ def generate_trajectory(
                 means.append(np.repeat(state_means[s][0][i : i + 1], count, axis=0))
                 variances.append(np.repeat(state_means[s][1][i : i + 1], count, axis=0))
     means, variances = np.vstack(means), np.vstack(variances)
+    plain = mlpg(means, variances)
     if gv is None:
-        return mlpg(means, variances), list(phone_frames)
-    return mlpg_gv(means, variances, gv.log_mean(lam), gv.log_variances, modelled=gv.modelled), list(phone_frames)
+        return plain, list(phone_frames)
+    speech = speech_frames(phone_frames, [c.phone == PAUSE for c in contexts])
+    static = mlpg_gv(
+        means, variances, gv.log_mean(lam), gv.log_variances, modelled=gv.modelled, gv_frames=speech, start=plain
+    )
+    if constrain is not None:
+        static = constrain(plain, static)
+    return static, list(phone_frames)
 
 
 def phone_frames_from_times(phones, total: float) -> list[int]:

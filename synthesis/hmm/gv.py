@@ -43,18 +43,40 @@ DEFAULT_GV_WEIGHT = 30.0
 MAX_MODELLED_LOG_SPREAD = 1.0
 
 
-def global_variance(static: np.ndarray) -> np.ndarray:
+def global_variance(static: np.ndarray, frames: np.ndarray | None = None) -> np.ndarray:
     """Per-dimension variance over time of a trajectory.
 
     Parameters
     ----------
     static : ndarray of shape (T, D)
+    frames : ndarray of shape (T,) of bool, optional
+        The frames it is taken over (HTS leaves pauses out: see ``speech_frames``); default all.
 
     Returns
     -------
     ndarray of shape (D,)
     """
-    return np.var(np.asarray(static, float), axis=0)
+    static = np.asarray(static, float)
+    if frames is not None and np.any(frames):
+        static = static[np.asarray(frames, bool)]
+    return np.var(static, axis=0)
+
+
+def speech_frames(phone_frames: list[int], pauses: list[bool]) -> np.ndarray:
+    """Which model frames of an utterance are speech, not pause: ndarray (T,) of bool.
+
+    The GV is taken over them alone, as HTS does (its GV_OFF_CONTEXT): the rest between and
+    around phrases is not articulation, and a variance that counted it could be met by
+    exaggerating the difference between rest and speech rather than the speech's own motion.
+
+    Parameters
+    ----------
+    phone_frames : list of int
+        Frames of each phone.
+    pauses : list of bool
+        Whether each phone is a pause.
+    """
+    return np.repeat(~np.asarray(pauses, bool), np.asarray(phone_frames, int))
 
 
 @dataclass
@@ -79,7 +101,13 @@ class GlobalVariance:
         return self.log_variances <= MAX_MODELLED_LOG_SPREAD
 
     @classmethod
-    def fit(cls, trajectories: list[np.ndarray], emotions: np.ndarray, weights: np.ndarray) -> GlobalVariance:
+    def fit(
+        cls,
+        trajectories: list[np.ndarray],
+        emotions: np.ndarray,
+        weights: np.ndarray,
+        frames: list[np.ndarray] | None = None,
+    ) -> GlobalVariance:
         """Estimate from training trajectories.
 
         Parameters
@@ -90,12 +118,16 @@ class GlobalVariance:
             Each utterance's emotion.
         weights : ndarray of shape (n_emotions, n_clusters)
             The stream's CAT weights per emotion (``CATStream.weights_``, bias first).
+        frames : list of ndarray of shape (T_u,) of bool, optional
+            The frames of each utterance its GV is taken over (``speech_frames``); default all.
 
         The cluster means solve ``weights[e] @ M = mean log GV of emotion e`` for every emotion with
         data (minimum norm: the system has one cluster more than emotions), so each emotion
         reproduces its own mean exactly and any lambda combines them as it combines the states.
         """
-        log_gv = np.log(np.maximum(np.stack([global_variance(t) for t in trajectories]), 1e-12))  # (U, D)
+        frames = frames if frames is not None else [None] * len(trajectories)
+        variances = np.stack([global_variance(t, f) for t, f in zip(trajectories, frames, strict=True)])
+        log_gv = np.log(np.maximum(variances, 1e-12))  # (U, D)
         emotions = np.asarray(emotions, int)
         present = np.unique(emotions)
         per_emotion = np.stack([log_gv[emotions == e].mean(0) for e in present])  # (E', D)
@@ -118,6 +150,7 @@ def gv_objective(
     log_gv_variance: np.ndarray,
     gv_weight: float = DEFAULT_GV_WEIGHT,
     window: np.ndarray = DELTA_WINDOW,
+    gv_frames: np.ndarray | None = None,
 ) -> float:
     """F(c) of the module's docstring, summed over dimensions (to maximise), by direct evaluation
     (dense delta operator): the reference that :func:`mlpg_gv` is tested against.
@@ -127,6 +160,8 @@ def gv_objective(
     static : ndarray of shape (T, D)
     means, variances : ndarray of shape (T, 2 * D)
     log_gv_mean, log_gv_variance : ndarray of shape (D,)
+    gv_frames : ndarray of shape (T,) of bool, optional
+        The frames the GV is taken over; default all.
     """
     from synthesis.hmm.mlpg import delta_matrix
 
@@ -136,7 +171,7 @@ def gv_objective(
     precision = 1.0 / np.asarray(variances, float)
     precision[[0, -1], dims:] = 0.0  # the edge delta rows are absent, as in MLPG
     hmm = -0.5 * np.sum((observed - means) ** 2 * precision)
-    log_v = np.log(global_variance(static))
+    log_v = np.log(global_variance(static, gv_frames))
     gv = -0.5 * np.sum((log_v - log_gv_mean) ** 2 / log_gv_variance)
     return float(hmm / (2 * frames) + gv_weight * gv)
 
@@ -150,6 +185,8 @@ def mlpg_gv(
     iterations: int = GV_ITERATIONS,
     modelled: np.ndarray | None = None,
     window: np.ndarray = DELTA_WINDOW,
+    gv_frames: np.ndarray | None = None,
+    start: np.ndarray | None = None,
 ) -> np.ndarray:
     """The trajectory maximising MLPG's likelihood together with the GV's.
 
@@ -166,12 +203,16 @@ def mlpg_gv(
     modelled : ndarray of shape (D,) of bool, optional
         The dimensions to hold to their GV (``GlobalVariance.modelled``); the others keep MLPG's
         trajectory. Default: all.
+    gv_frames : ndarray of shape (T,) of bool, optional
+        The frames the GV is taken over (``speech_frames``); default all.
+    start : ndarray of shape (T, D), optional
+        Plain MLPG's trajectory of the same input, when the caller has it already.
 
     Returns
     -------
     ndarray of shape (T, D)
     """
-    start = mlpg(means, variances, window)
+    start = mlpg(means, variances, window) if start is None else np.asarray(start, float)
     frames = len(start)
     if frames < 3:
         return start
@@ -179,11 +220,20 @@ def mlpg_gv(
     scale = 1.0 / (2 * frames)
     spread = np.asarray(log_gv_variance, float) / gv_weight
     which = np.ones(start.shape[1], bool) if modelled is None else np.asarray(modelled, bool)
+    mask = np.ones(frames, bool) if gv_frames is None or not np.any(gv_frames) else np.asarray(gv_frames, bool)
+    if len(mask) != frames:
+        raise ValueError(f"gv_frames has {len(mask)} frames, the trajectory {frames}")
     out = start.copy()
-    if which.any():
+    if which.any() and mask.sum() >= 2:
         target = np.asarray(log_gv_mean, float)[which]
         c = _optimise(
-            start[:, which].T.copy(), bands[which] * scale, rhs[:, which].T * scale, target, spread[which], iterations
+            start[:, which].T.copy(),
+            bands[which] * scale,
+            rhs[:, which].T * scale,
+            target,
+            spread[which],
+            iterations,
+            mask,
         )
         out[:, which] = c.T
     return out
@@ -201,7 +251,13 @@ def _band_product(bands: np.ndarray, c: np.ndarray) -> np.ndarray:
 
 
 def _optimise(
-    start: np.ndarray, bands: np.ndarray, rhs: np.ndarray, target: np.ndarray, spread: np.ndarray, iterations: int
+    start: np.ndarray,
+    bands: np.ndarray,
+    rhs: np.ndarray,
+    target: np.ndarray,
+    spread: np.ndarray,
+    iterations: int,
+    mask: np.ndarray,
 ) -> np.ndarray:
     """Maximise -1/2 c'Ac + b'c - (log v(c) - target)^2 / (2 spread) in every dimension.
 
@@ -217,12 +273,20 @@ def _optimise(
     rhs : ndarray (D, T)
         b per dimension.
     target, spread : ndarray (D,)
+    mask : ndarray (T,) of bool
+        The frames v(c) is taken over (at least two).
 
     Returns
     -------
     ndarray (D, T)
     """
-    dims, frames = start.shape
+    dims, _ = start.shape
+    weight = mask.astype(float)
+    counted = float(weight.sum())
+
+    def centre(c):  # deviations from the counted frames' mean, zero on the others
+        return (c - (c @ weight / counted)[:, None]) * weight
+
     factors = []
     for d in range(dims):
         factor, info = dpbtrf(bands[d], lower=0)
@@ -231,17 +295,16 @@ def _optimise(
         factors.append(factor)
 
     def value(c):
-        centred = c - c.mean(1, keepdims=True)
-        log_v = np.log(np.maximum(np.mean(centred**2, 1), 1e-300))
+        log_v = np.log(np.maximum(np.sum(centre(c) ** 2, 1) / counted, 1e-300))
         return -0.5 * np.sum(c * _band_product(bands, c), 1) + np.sum(rhs * c, 1) - (log_v - target) ** 2 / (2 * spread)
 
-    # HTS's start: MLPG's trajectory scaled about its mean to the target variance (where that is
-    # better than MLPG's own).
-    mean = start.mean(1, keepdims=True)
-    variance = np.mean((start - mean) ** 2, 1)
+    # HTS's start: MLPG's trajectory scaled about its mean to the target variance, on the counted
+    # frames (where that is better than MLPG's own).
+    deviation = centre(start)
+    variance = np.sum(deviation**2, 1) / counted
     flat = variance <= 1e-300
     gain_of_scale = np.sqrt(np.exp(target) / np.where(flat, 1.0, variance))
-    c = np.where(flat[:, None], start, mean + (start - mean) * gain_of_scale[:, None])
+    c = np.where(flat[:, None], start, start + deviation * (gain_of_scale - 1)[:, None])
     best, plain = value(c), value(start)
     worse = plain > best
     c[worse], best[worse] = start[worse], plain[worse]
@@ -250,10 +313,10 @@ def _optimise(
     for _ in range(iterations):
         if not active.any():
             break
-        centred = c - c.mean(1, keepdims=True)
-        v = np.mean(centred**2, 1)
+        centred = centre(c)
+        v = np.sum(centred**2, 1) / counted
         residual = (np.log(v) - target) / root
-        jacobian = (2.0 / frames) * centred / (v * root)[:, None]  # d residual / dc (D, T)
+        jacobian = (2.0 / counted) * centred / (v * root)[:, None]  # d residual / dc (D, T), 0 off the mask
         gradient = rhs - _band_product(bands, c) - residual[:, None] * jacobian  # of the objective (to rise)
         # Gauss-Newton: (A + j j') step = gradient, by Sherman-Morrison on A's Cholesky factor.
         step = np.zeros_like(c)

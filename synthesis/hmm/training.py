@@ -12,7 +12,7 @@ from synthesis.aam.model import AAM
 from synthesis.corpus import Corpus
 from synthesis.errors import UsageError
 from synthesis.frontend.espeak import speak
-from synthesis.frontend.labels import TimedPhone, contexts, transfer_words
+from synthesis.frontend.labels import PAUSE, TimedPhone, contexts, transfer_words
 from synthesis.frontend.questions import answer_matrix, question_set
 from synthesis.hmm.cat import CATStream, Segments
 from synthesis.hmm.features import MODEL_RATE, to_model_rate, with_deltas
@@ -29,6 +29,7 @@ class PhoneOccurrence:
     start: int  # model frame
     end: int
     context_row: int
+    pause: bool = False
 
 
 @dataclass
@@ -69,9 +70,9 @@ def prepare(corpus: Corpus, aam: AAM, progress: Callable[[int], None] | None = N
         for phone, context in zip(timed, clip_contexts, strict=True):
             start, end = int(round(phone.start * MODEL_RATE)), int(round(phone.end * MODEL_RATE))
             if end > start:
-                phones.append(
-                    PhoneOccurrence(clip["id"], EMOTIONS.index(clip["emotion"]), start, end, len(all_contexts))
-                )
+                emotion = EMOTIONS.index(clip["emotion"])
+                pause = context.phone == PAUSE
+                phones.append(PhoneOccurrence(clip["id"], emotion, start, end, len(all_contexts), pause))
                 all_contexts.append(context)
         if progress:
             progress(1)
@@ -170,13 +171,19 @@ def train_streams(
 
 
 def fit_global_variance(stream: CATStream, data: TrainingData) -> GlobalVariance:
-    """The stream's GV model from every training sentence's static parameters (whole clips,
-    silences included, as generation sees them) in the trained CAT weights."""
+    """The stream's GV model from every training sentence's static parameters over its speech
+    frames (pauses left out, as generation takes it: ``gv.speech_frames``), in the trained CAT
+    weights."""
     emotion_of = {p.clip: p.emotion for p in data.phones}
     clips = [clip for clip in data.observations if clip in emotion_of]
+    speech = {clip: np.zeros(len(data.observations[clip]), bool) for clip in clips}
+    for phone in data.phones:
+        if not phone.pause:
+            speech[phone.clip][phone.start : phone.end] = True
     dims = next(iter(data.observations.values())).shape[1] // 2
     trajectories = [data.observations[clip][:, :dims] for clip in clips]
-    return GlobalVariance.fit(trajectories, np.array([emotion_of[c] for c in clips]), stream.weights_)
+    emotions = np.array([emotion_of[c] for c in clips])
+    return GlobalVariance.fit(trajectories, emotions, stream.weights_, [speech[c] for c in clips])
 
 
 def _realign(stream: CATStream, data: TrainingData) -> list[np.ndarray]:

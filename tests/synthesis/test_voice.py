@@ -57,13 +57,16 @@ def test_generation_with_gv_reaches_each_emotions_global_variance(small_voice):
     shorter than this one), and the typical one within 5% (a dimension whose states' means disagree
     with the target can hold it off: the exact 5% is tested on synthetic input in test_gv)."""
     from synthesis.frontend.analysis import analyse
+    from synthesis.frontend.labels import PAUSE
     from synthesis.hmm.generation import expression_lambda, generate_trajectory, phone_frames_from_times
-    from synthesis.hmm.gv import global_variance
+    from synthesis.hmm.gv import global_variance, speech_frames
 
     voice = load_voice(small_voice)
     assert voice.gv.cluster_log_means.shape == (7, voice.aam.n_modes)
     utterance = analyse("Please put the empty bottles back in the kitchen.", lead_in=0.2)
     frames = phone_frames_from_times(utterance.phones, utterance.duration)
+    speech = speech_frames(frames, [c.phone == PAUSE for c in utterance.contexts])  # where GV is taken
+    assert 0 < speech.sum() < len(speech)
     for emotion in ("angry", "sad"):
         lam = expression_lambda(np.eye(6)[EMOTIONS.index(emotion)], voice.stream.weights_)
         args = (voice.stream, voice.duration, voice.inventory, utterance.contexts, frames, lam)
@@ -72,8 +75,8 @@ def test_generation_with_gv_reaches_each_emotions_global_variance(small_voice):
         target = np.exp(voice.gv.log_mean(lam))
         moving = voice.gv.modelled & (target > 1e-3)  # held to a GV, and moving within a sentence at all
         assert moving.sum() >= voice.aam.n_modes - 3
-        ratio = global_variance(with_gv)[moving] / target[moving]
-        plain_ratio = global_variance(plain)[moving] / target[moving]
+        ratio = global_variance(with_gv, speech)[moving] / target[moving]
+        plain_ratio = global_variance(plain, speech)[moving] / target[moving]
         assert np.all(np.abs(np.log(ratio)) <= np.abs(np.log(plain_ratio)) + 1e-9), (ratio, plain_ratio)
         assert abs(np.median(ratio) - 1) < 0.05, ratio
         assert np.median(np.abs(np.log(plain_ratio))) > 0.1  # MLPG alone is off (either way)
@@ -329,3 +332,20 @@ def test_video_only_never_waits_for_the_voice(small_voice, monkeypatch):
     for durations in ("audio", "model"):
         result = synthesizer.synthesize("Five brave violinists.", {"sad": 1.0}, durations=durations, speech=False)
         assert not result.audio_pending and not result.audio.any()
+
+
+def test_bilabials_close_the_lips_in_the_rendered_frames(small_voice):
+    """Judged by an instrument that is not the model: dlib's 68 points on the rendered frames.
+    At the middle of every /b p m/ the inner lips meet; at the stressed vowels they are apart."""
+    from synthesis.face_measures import BILABIALS, FaceMeasures, detect_clip, phone_frames
+
+    result = Synthesizer(small_voice).synthesize("Bob bought a map of Bombay.", {"neutral": 1.0}, speech=False)
+    points = detect_clip(result.frames())
+    assert not np.isnan(points).any()  # a face in every frame
+    gap = FaceMeasures.from_points(points).lip_gap  # pixels at 160 x 160
+    closed = gap[phone_frames(result.phones, result.fps, result.n_frames, BILABIALS)]
+    stressed = [p for p in result.phones if p.name.startswith("'")]
+    opened = gap[[min(int(0.5 * (p.start + p.end) * result.fps), result.n_frames - 1) for p in stressed]]
+    assert len(closed) >= 6 and len(opened) >= 4
+    assert np.median(closed) < 1.0, closed
+    assert np.median(opened) > 2.5 * max(np.median(closed), 0.4), (closed, opened)

@@ -59,6 +59,31 @@ def test_unmodelled_dimensions_keep_mlpgs_trajectory(rng):
     assert np.all(np.abs(global_variance(generated)[[0, 2]] / np.exp(target[[0, 2]]) - 1) < 0.05)
 
 
+def test_gv_over_chosen_frames_matches_a_direct_optimisation(rng):
+    """With the GV taken over some frames only (speech, not pauses), against BFGS on the same
+    objective."""
+    means, variances = smooth_means(rng, 40, 2)
+    frames = np.ones(40, bool)
+    frames[:8] = frames[-6:] = False
+    plain = mlpg(means, variances)
+    target = np.log(global_variance(plain, frames)) + np.log(2.0)
+    spread = np.full(2, 0.05)
+    ours = mlpg_gv(means, variances, target, spread, gv_weight=1.0, iterations=50, gv_frames=frames)
+
+    def negative(flat):
+        return -gv_objective(flat.reshape(40, 2), means, variances, target, spread, gv_weight=1.0, gv_frames=frames)
+
+    reference = minimize(negative, plain.ravel(), method="BFGS", options={"gtol": 1e-10, "maxiter": 5000}).x
+    assert_allclose(ours, reference.reshape(40, 2), atol=1e-4)
+    assert not np.allclose(global_variance(ours), global_variance(ours, frames))
+
+
+def test_speech_frames_leave_out_the_pauses():
+    from synthesis.hmm.gv import speech_frames
+
+    assert speech_frames([2, 3, 0, 1], [True, False, False, True]).tolist() == [False, False, True, True, True, False]
+
+
 def test_gv_keeps_the_trajectory_mean(rng):
     means, variances = smooth_means(rng, 200, 2)
     plain = mlpg(means, variances)
