@@ -11,7 +11,8 @@ an instrument that is not the model: dlib's 68 points on the rendered frames
 
 - the inner-lip gap (pixels at the clips' size) at the middle of every /p b m/ and /f v/ phone and
   in the leading and trailing silences;
-- per emotion, the within-sentence spread (SD) of the yaw and pitch proxies, the mean brow height,
+- per emotion, the within-sentence spread (SD) of the yaw, pitch and roll proxies and of the head's
+  position in the frame (pixels), the mean brow height,
   eye opening and mouth-corner height, and the mouth-opening range (5th to 95th percentile of the
   lip gap), each as synthesized over recorded;
 - emotion recognition by a shrinkage-LDA classifier trained on the corpus's recordings (as the
@@ -159,13 +160,15 @@ def main() -> None:
     statistics = {
         "yaw_sd": lambda m: np.nanstd(m.yaw),
         "pitch_sd": lambda m: np.nanstd(m.pitch),
+        "roll_sd": lambda m: np.nanstd(m.roll),
+        "position_sd": lambda m: np.hypot(np.nanstd(m.position_x), np.nanstd(m.position_y)),
         "brow_height": lambda m: np.nanmean(m.brow_height),
         "eye_opening": lambda m: np.nanmean(m.eye_opening),
         "corner_height": lambda m: np.nanmean(m.corner_height),
         "mouth_range": lambda m: np.nanpercentile(m.lip_gap, 95) - np.nanpercentile(m.lip_gap, 5),
     }
     print("\nper emotion, synthesized / recorded (GV; no GV in brackets):")
-    print(f"  {'emotion':8s}" + "".join(f"{name:>20s}" for name in statistics))
+    print(f"  {'emotion':8s}" + "".join(f"{name:>14s}" for name in statistics))
     for emotion in EMOTIONS:
         row = {}
         for name, statistic in statistics.items():
@@ -175,11 +178,22 @@ def main() -> None:
         for name in statistics:
             values = row[name]
             cells.append(f"{values['gv'] / values['recorded']:.2f} ({values['no-gv'] / values['recorded']:.2f})")
-        print(f"  {emotion:8s}" + "".join(f"{cell:>20s}" for cell in cells))
+        print(f"  {emotion:8s}" + "".join(f"{cell:>14s}" for cell in cells))
+    # The instrument's floor: the same spreads on the corpus's blink clip, whose head is still.
+    still = next((c for c in corpus.index["clips"] if c["kind"] == "blink"), None)
+    if still is not None:
+        floor = FaceMeasures.from_points(detect_clip(corpus.frames(still), detector))
+        report["detector_floor"] = {
+            name: float(statistics[name](floor)) for name in ("yaw_sd", "pitch_sd", "roll_sd", "position_sd")
+        }
+        print(
+            "  the detector's floor (a still head, the blink clip): "
+            + ", ".join(f"{k} {v:.4f}" for k, v in report["detector_floor"].items())
+        )
     print("  recorded values:")
     for emotion in EMOTIONS:
         row = report["per_emotion"][emotion]
-        print(f"  {emotion:8s}" + "".join(f"{row[name]['recorded']:20.4f}" for name in statistics))
+        print(f"  {emotion:8s}" + "".join(f"{row[name]['recorded']:14.4f}" for name in statistics))
 
     # Emotion recognition.
     labels = np.array([c["emotion"] for c in clips])

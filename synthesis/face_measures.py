@@ -45,6 +45,7 @@ class FaceMeasures:
     brow_height : brows above the eye line, IOD
     eye_opening : eyelid gap, IOD
     corner_height : mouth corners above the lip middles' midpoint, IOD (a smile raises it)
+    position_x, position_y : the eyes' midpoint in the frame, pixels (the head's position)
     """
 
     lip_gap: np.ndarray
@@ -54,12 +55,15 @@ class FaceMeasures:
     brow_height: np.ndarray
     eye_opening: np.ndarray
     corner_height: np.ndarray
+    position_x: np.ndarray
+    position_y: np.ndarray
 
     @classmethod
     def from_points(cls, points: np.ndarray) -> FaceMeasures:
         """Measures of frames' 68 points, ndarray (n_frames, 68, 2) (NaN rows for missed frames)."""
         points = np.asarray(points, float)
         axis = points[:, RIGHT_EYE].mean(1) - points[:, LEFT_EYE].mean(1)
+        middle = 0.5 * (points[:, RIGHT_EYE].mean(1) + points[:, LEFT_EYE].mean(1))
         upright = aligned_shapes(points)
         inner_gap = np.linalg.norm(points[:, INNER_LOWER] - points[:, INNER_UPPER], axis=2).mean(1)
         edge_mid = 0.5 * (upright[:, FACE_EDGE_LEFT, 0] + upright[:, FACE_EDGE_RIGHT, 0])
@@ -74,6 +78,8 @@ class FaceMeasures:
             brow_height=-upright[:, BROWS, 1].mean(1),
             eye_opening=lids.mean(1),
             corner_height=upright[:, OUTER_LIP_MIDDLES, 1].mean(1) - mouth_y,
+            position_x=middle[:, 0],
+            position_y=middle[:, 1],
         )
 
 

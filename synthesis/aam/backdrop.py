@@ -31,6 +31,9 @@ VARIANCE_SMOOTHING = 3.0
 # called head or world on the strength of noise.
 VARIANCE_NOISE = 50.0
 ALPHA_SMOOTHING = 1.5
+# The layers' medians are taken over at most this many frames, spread evenly over the training
+# set: a median of 421 full frames took 1.7 s, most of an AAM's build, for no visible difference.
+MEDIAN_FRAMES = 48
 
 
 def homogeneous(transform: np.ndarray) -> np.ndarray:
@@ -85,8 +88,9 @@ class BackdropLayers:
             aligned[i] = cv2.warpAffine(
                 images[i], to_reference, (width, height), flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REFLECT
             )
-        plate = np.median(images, axis=0).round().astype(np.uint8)
-        head = np.median(aligned, axis=0).round().astype(np.uint8)
+        some = np.unique(np.linspace(0, n - 1, min(n, MEDIAN_FRAMES)).round().astype(int))
+        plate = np.median(images[some], axis=0).round().astype(np.uint8)
+        head = np.median(aligned[some], axis=0).round().astype(np.uint8)
         world_variance = _grey_variance(images)
         head_variance = _grey_variance(aligned)
         world_variance = cv2.GaussianBlur(world_variance, (0, 0), VARIANCE_SMOOTHING)

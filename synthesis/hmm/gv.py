@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.linalg.lapack import dpbtrf, dpbtrs
 
-from synthesis.hmm.mlpg import DELTA_WINDOW, mlpg, mlpg_system
+from synthesis.hmm.mlpg import DELTA_WINDOW, mlpg, mlpg_system, stacked_bands
 
 # The smallest spread of an utterance's log GV across utterances of one emotion: a corpus of a
 # sentence or two per emotion has no spread to measure, and a zero would let GV dominate without end.
@@ -287,12 +287,11 @@ def _optimise(
     def centre(c):  # deviations from the counted frames' mean, zero on the others
         return (c - (c @ weight / counted)[:, None]) * weight
 
-    factors = []
-    for d in range(dims):
-        factor, info = dpbtrf(bands[d], lower=0)
-        if info != 0:
-            raise np.linalg.LinAlgError(f"MLPG system of dimension {d} is not positive definite (info={info})")
-        factors.append(factor)
+    frames = start.shape[1]
+    # Every dimension's banded Cholesky factor at once: the systems laid end to end (mlpg does the same).
+    factor, info = dpbtrf(stacked_bands(bands), lower=0)
+    if info != 0:
+        raise np.linalg.LinAlgError(f"MLPG system of dimension {(info - 1) // frames} is not positive definite")
 
     def value(c):
         log_v = np.log(np.maximum(np.sum(centre(c) ** 2, 1) / counted, 1e-300))
@@ -319,11 +318,10 @@ def _optimise(
         jacobian = (2.0 / counted) * centred / (v * root)[:, None]  # d residual / dc (D, T), 0 off the mask
         gradient = rhs - _band_product(bands, c) - residual[:, None] * jacobian  # of the objective (to rise)
         # Gauss-Newton: (A + j j') step = gradient, by Sherman-Morrison on A's Cholesky factor.
-        step = np.zeros_like(c)
-        for d in np.nonzero(active)[0]:
-            solved, _ = dpbtrs(factors[d], np.stack([gradient[d], jacobian[d]], axis=1), lower=0)
-            a_g, a_j = solved[:, 0], solved[:, 1]
-            step[d] = a_g - a_j * (jacobian[d] @ a_g) / (1.0 + jacobian[d] @ a_j)
+        solved, _ = dpbtrs(factor, np.stack([gradient.ravel(), jacobian.ravel()], axis=1), lower=0)
+        a_g, a_j = solved[:, 0].reshape(dims, frames), solved[:, 1].reshape(dims, frames)
+        along = np.sum(jacobian * a_g, 1) / (1.0 + np.sum(jacobian * a_j, 1))
+        step = np.where(active[:, None], a_g - a_j * along[:, None], 0.0)
         rate = np.ones(dims)
         pending = active.copy()
         accepted = np.zeros(dims, bool)

@@ -47,15 +47,18 @@ def mlpg(means: np.ndarray, variances: np.ndarray, window: np.ndarray = DELTA_WI
     """
     bands, rhs = mlpg_system(means, variances, window)
     frames, dims = rhs.shape
-    out = np.empty((frames, dims))
-    for d in range(dims):
-        # LAPACK's banded Cholesky solve (dpbsv) directly: solveh_banded's checks cost more than
-        # the O(T) solve itself at these sizes.
-        _, solution, info = dpbsv(bands[d], rhs[:, d], lower=0, overwrite_ab=1, overwrite_b=0)
-        if info != 0:
-            raise np.linalg.LinAlgError(f"MLPG system of dimension {d} is not positive definite (info={info})")
-        out[:, d] = solution
-    return out
+    # The dimensions' systems are independent: laid end to end they are one banded system whose
+    # blocks do not touch (each block's first upper-band entries are zero), solved in one LAPACK
+    # call (dpbsv, banded Cholesky) instead of one call per dimension.
+    _, solution, info = dpbsv(stacked_bands(bands), rhs.T.ravel(), lower=0, overwrite_ab=1, overwrite_b=0)
+    if info != 0:
+        raise np.linalg.LinAlgError(f"MLPG system of dimension {(info - 1) // frames} is not positive definite")
+    return solution.reshape(dims, frames).T.copy()
+
+
+def stacked_bands(bands: np.ndarray) -> np.ndarray:
+    """Per-dimension band matrices (D, 3, T) as one block-diagonal band matrix (3, D * T)."""
+    return np.ascontiguousarray(bands.transpose(1, 0, 2).reshape(3, -1))
 
 
 def mlpg_system(
