@@ -14,6 +14,7 @@ from __future__ import annotations
 import numpy as np
 
 from synthesis.aam.model import AAM
+from synthesis.pointsets import inner_lip_pairs
 
 # Plain MLPG's gap (model-frame pixels) below which its closure is kept whole, and above which GV's
 # gap is kept whole; in between, the two are blended.
@@ -32,7 +33,7 @@ def lip_gap_line(aam: AAM) -> tuple[float, np.ndarray]:
     gradient : ndarray of shape (n_modes,)
     """
     inner = aam.groups_["lips_inner"]
-    upper, lower = np.array(inner[1:6]), np.array(inner[11:6:-1])
+    upper, lower = (np.array(side) for side in inner_lip_pairs(inner))
     mean_shape = aam.mean_shape_
     offset = float(np.mean(mean_shape[lower, 1] - mean_shape[upper, 1]))
     # shape_modes_ rows are (x0, y0, x1, y1, ...) displacements per unit of each parameter.

@@ -74,6 +74,16 @@ def _vtts106() -> PointScheme:
     )
 
 
+def inner_lip_pairs(inner: list[int]) -> tuple[list[int], list[int]]:
+    """The inner lips' facing points: (upper, lower), five each, paired top to bottom.
+
+    ``inner`` is the 12-point inner-lip contour (the ``lips_inner`` group): the left corner, five
+    points along the upper lip, the right corner, then five back along the lower lip, so the
+    upper lip's k-th point faces the lower lip's k-th from the other end.
+    """
+    return list(inner[1:6]), list(inner[11:6:-1])
+
+
 def scheme_for(n_points: int, source: str = "the labels") -> PointScheme:
     """The scheme with ``n_points`` points; a UsageError naming the count otherwise."""
     for scheme in (_ibug68(), _vtts106()):

@@ -264,6 +264,9 @@ class Synthesizer:
             Whether the clip has sound. ``False`` keeps the speech's timing (with
             ``durations="audio"``) but leaves the audio silent, so a video-only stimulus is frame for
             frame the picture of its AV counterpart, and festival's voice is never run for it.
+        gv : bool
+            Generate with the voice's global-variance model, when it has one (its closures kept,
+            ``synthesis.lip_closure``); ``False`` is plain MLPG, smoother than the recordings.
         """
         from synthesis.actor.expression import check_weight, emotion_vector, prosody_for
         from synthesis.frontend.analysis import analyse

@@ -21,6 +21,7 @@ from synthesis.hmm.features import to_video_rate
 from synthesis.hmm.generation import expression_lambda, generate_trajectory, phone_frames_from_times
 from synthesis.hmm.training import clip_phones
 from synthesis.lip_closure import keep_closures
+from synthesis.pointsets import inner_lip_pairs
 from synthesis.voice import Voice
 
 BASELINE_POINTS = 10
@@ -87,7 +88,7 @@ def lip_points(voice: Voice) -> np.ndarray:
 
 def lip_opening(voice: Voice, shapes: np.ndarray) -> np.ndarray:
     inner = voice.aam.groups_["lips_inner"]
-    upper, lower = inner[1:6], inner[11:6:-1]
+    upper, lower = inner_lip_pairs(inner)
     return (shapes[:, lower, 1] - shapes[:, upper, 1]).mean(axis=1)
 
 

@@ -108,21 +108,59 @@ class BackdropLayers:
         """The backdrop of a frame whose face is drawn at ``placement`` (model frame -> image at
         ``size``; None: the reference placement), at ``size`` (width, height): ndarray (H, W, 3)
         float32."""
+        return self.compose_frame(placement, size)[1]
+
+    def compose_frame(self, placement: np.ndarray | None, size: tuple[int, int]) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`compose` as uint8 (H, W, 3) and float32 (H, W, 3). Only the box that the head
+        layer's alpha covers at this placement is warped and blended: a synthesized clip places
+        every frame anew, and the whole frame's layers cost more than the face."""
         width, height = size
-        scale = width / self.plate.shape[1]
-        plate, head, alpha = self.plate, self.head, self.alpha
-        if (width, height) != (plate.shape[1], plate.shape[0]):
-            plate = cv2.resize(plate, (width, height), interpolation=cv2.INTER_AREA)
-            head = cv2.resize(head, (width, height), interpolation=cv2.INTER_AREA)
-            alpha = cv2.resize(alpha, (width, height), interpolation=cv2.INTER_AREA)
-        reference = self.reference * scale
+        plate_u8, plate, head, alpha, support = self._at_size(width, height)
+        out, out_u8 = plate.copy(), plate_u8.copy()
+        if support is None:
+            return out_u8, out
+        reference = self.reference * (width / self.plate.shape[1])
         warp = relative_warp(reference if placement is None else placement, reference)
-        head = cv2.warpAffine(head, warp, (width, height), flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REFLECT)
-        alpha = cv2.warpAffine(alpha, warp, (width, height), flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT)
-        weight = alpha.astype(np.float32)[..., None] * np.float32(1 / 255)
-        out = plate.astype(np.float32)
-        out += weight * (head.astype(np.float32) - out)
-        return out
+        corners = np.array(
+            [[support[0], support[1]], [support[2], support[1]], [support[0], support[3]], [support[2], support[3]]],
+            float,
+        )
+        moved = corners @ warp[:, :2].T + warp[:, 2]
+        x0, y0 = np.maximum(np.floor(moved.min(0)).astype(int) - 1, 0)
+        x1, y1 = np.minimum(np.ceil(moved.max(0)).astype(int) + 2, [width, height])
+        if x1 <= x0 or y1 <= y0:
+            return out_u8, out
+        local = warp.copy()
+        local[:, 2] -= (x0, y0)
+        box = (x1 - x0, y1 - y0)
+        head_box = cv2.warpAffine(head, local, box, flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REFLECT)
+        alpha_box = cv2.warpAffine(alpha, local, box, flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT)
+        weight = alpha_box[..., None] * np.float32(1 / 255)
+        region = out[y0:y1, x0:x1]
+        region += weight * (head_box - region)
+        out_u8[y0:y1, x0:x1] = cv2.convertScaleAbs(region)
+        return out_u8, out
+
+    def _at_size(self, width: int, height: int):
+        """The layers at an output size, cached: plate uint8 and float32, head float32, alpha
+        float32, and the box (x0, y0, x1, y1) where the alpha is not zero (None if nowhere)."""
+        cache = self.__dict__.setdefault("_sizes", {})
+        if (width, height) not in cache:
+            plate, head, alpha = self.plate, self.head, self.alpha
+            if (width, height) != (plate.shape[1], plate.shape[0]):
+                plate = cv2.resize(plate, (width, height), interpolation=cv2.INTER_AREA)
+                head = cv2.resize(head, (width, height), interpolation=cv2.INTER_AREA)
+                alpha = cv2.resize(alpha, (width, height), interpolation=cv2.INTER_AREA)
+            ys, xs = np.nonzero(alpha)
+            support = None if not len(xs) else (int(xs.min()), int(ys.min()), int(xs.max()) + 1, int(ys.max()) + 1)
+            cache[(width, height)] = (
+                plate,
+                plate.astype(np.float32),
+                head.astype(np.float32),
+                alpha.astype(np.float32),
+                support,
+            )
+        return cache[(width, height)]
 
 
 def _grey_variance(images: np.ndarray) -> np.ndarray:

@@ -6,6 +6,7 @@ import numpy as np
 
 from synthesis.aam.model import AAM
 from synthesis.corpus import Corpus
+from synthesis.pointsets import inner_lip_pairs
 
 
 def r_squared(features: np.ndarray, target: np.ndarray) -> float:
@@ -59,7 +60,7 @@ def lip_gap_change(model: AAM, mode: int, sds: float = 2.0) -> float:
     """Largest change of the mean inner-lip gap (pixels, in the image) when one parameter sweeps
     over +-``sds`` standard deviations from the mean face."""
     inner = model.groups_["lips_inner"]
-    upper, lower = inner[1:6], inner[11:6:-1]
+    upper, lower = inner_lip_pairs(inner)
     gaps = []
     for value in np.linspace(-sds, sds, 9) * model.mode_sd_[mode]:
         params = np.zeros(model.n_modes)

@@ -55,7 +55,7 @@ def region_masks(aam: AAM, params: np.ndarray, placement: np.ndarray, size: tupl
     shape, _ = aam.decode(params)
     image_shape = apply(placement, shape)
     triangles = aam.reference_.triangles
-    face_labels = rasterise(image_shape, triangles, (height, width))
+    face_labels = rasterise(image_shape, triangles, (width, height))
     face = face_labels >= 0
     head = face.copy()
     if aam.extension_ is not None:
@@ -63,7 +63,7 @@ def region_masks(aam: AAM, params: np.ndarray, placement: np.ndarray, size: tupl
         ext_points = apply(placement, (ext["shape_mean"] + params @ ext["shape_modes"]).reshape(-1, 2))
         # The extension's mesh numbers the face's vertices first, then its own (as render does).
         ext_mesh = np.vstack([image_shape, ext_points])
-        head |= rasterise(ext_mesh, ext["reference"].triangles, (height, width)) >= 0
+        head |= rasterise(ext_mesh, ext["reference"].triangles, (width, height)) >= 0
     mouth = np.zeros_like(face)
     inner = aam.groups_.get("lips_inner")
     if inner:

@@ -143,17 +143,21 @@ class AAM:
         points = np.concatenate([s.landmarks[:, self.point_index_] for s in samples])
         placements = np.stack([invert(similarity(p, self.mean_shape_)) for p in points])
         height, width = images.shape[1:3]
-        face = rasterise(apply(self.placement_, self.mean_shape_), self.reference_.triangles, (height, width)) >= 0
+        face = rasterise(apply(self.placement_, self.mean_shape_), self.reference_.triangles, (width, height)) >= 0
         layers = BackdropLayers.fit(images, placements, self.placement_, face)
         self.backdrop_, self.head_layer_, self.head_alpha_ = layers.plate, layers.head, layers.alpha
 
     @property
     def backdrop_layers(self) -> BackdropLayers | None:
         """The backdrop's layers, or None for a model from before them (its ``backdrop_`` is one
-        still frame)."""
+        still frame). Made once (it caches the layers per output size)."""
         if getattr(self, "head_layer_", None) is None:
             return None
-        return BackdropLayers(self.backdrop_, self.head_layer_, self.head_alpha_, self.placement_)
+        layers = self.__dict__.get("_layers")
+        if layers is None or layers.head is not self.head_layer_:
+            layers = BackdropLayers(self.backdrop_, self.head_layer_, self.head_alpha_, self.placement_)
+            self.__dict__["_layers"] = layers
+        return layers
 
     def _opening_constraints(self):
         pairs = []
@@ -430,13 +434,11 @@ class AAM:
         scale = width / self.backdrop_.shape[1]
         layers = self.backdrop_layers
         if placement is not None and layers is not None:
-            composed = layers.compose(placement, (width, height))
-            return cv2.convertScaleAbs(composed), composed, scale
+            return (*layers.compose_frame(placement, (width, height)), scale)
         cache = self.__dict__.setdefault("_backdrop_cache", {})
         if (width, height) not in cache:
             if layers is not None:
-                composed = layers.compose(None, (width, height))
-                cache[(width, height)] = (cv2.convertScaleAbs(composed), composed, scale)
+                cache[(width, height)] = (*layers.compose_frame(None, (width, height)), scale)
             else:
                 backdrop = self.backdrop_
                 if (width, height) != (backdrop.shape[1], backdrop.shape[0]):

@@ -21,6 +21,7 @@ import cv2
 import numpy as np
 
 from synthesis.aam.procrustes import apply, invert, similarity
+from synthesis.pointsets import inner_lip_pairs
 
 # The inner-lip gap at which the teeth begin to show, and over which they fade in fully, as
 # fractions of the nose-to-chin height of the frame the teeth were cut from (so that a model of
@@ -56,7 +57,7 @@ class StaticTeeth:
     def from_frames(cls, model, sample) -> StaticTeeth:
         groups = model.groups_
         inner = groups["lips_inner"]
-        upper_lip, lower_lip = inner[1:6], inner[11:6:-1]
+        upper_lip, lower_lip = inner_lip_pairs(inner)
         shapes = sample.landmarks[:, model.point_index_]
         normalised = np.stack([model.to_model_frame(s) for s in shapes])
         gaps = (normalised[:, lower_lip, 1] - normalised[:, upper_lip, 1]).mean(1)
@@ -98,7 +99,7 @@ class StaticTeeth:
         """How much of the teeth shows for a model-frame shape (V, 2): 0 to 1 with the inner
         lips' mean vertical gap (``FADE_START``, ``FADE_WIDTH``)."""
         inner = self.lips_inner
-        upper, lower = inner[1:6], inner[11:6:-1]
+        upper, lower = inner_lip_pairs(inner)
         gap = float(np.mean(shape[lower, 1] - shape[upper, 1]))
         face_height = float(self.anchors[1, 1] - self.anchors[0, 1])
         return float(np.clip((gap / face_height - FADE_START) / FADE_WIDTH, 0.0, 1.0))

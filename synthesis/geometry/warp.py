@@ -102,7 +102,8 @@ class PiecewiseAffineWarp:
 
 
 def rasterise(points: np.ndarray, triangles: np.ndarray, size: tuple[int, int], origin=(0, 0)) -> np.ndarray:
-    """Triangle index of every pixel of a (height, width) box whose top-left pixel is ``origin``.
+    """Triangle index of every pixel of a box of ``size`` (width, height) whose top-left pixel
+    is ``origin``.
 
     Returns
     -------

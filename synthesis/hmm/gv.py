@@ -2,15 +2,17 @@
 
 MLPG's trajectory is the mean of the model, and a mean of many frames is smoother than any one
 recording of them: the lips part less, the brows travel less. The global variance (GV) of an
-utterance, v_d = (1/T) sum_t (c_td - mean_d)^2 per static dimension d, is modelled per emotion, and
-generation maximises, for each dimension,
+utterance, v_d = (1/N) sum_t (c_td - mean_d)^2 over its N speech frames (pauses left out, as HTS
+does) per static dimension d, is modelled per emotion, and generation maximises, for each
+dimension,
 
     F(c) = (1 / 2T) log N(W c; mu, Sigma) + w log N(log v(c); m, s^2),
 
 the HMM's likelihood normalised per observation (its 2T rows of statics and deltas) plus the
-GV's, as Toda and Tokuda weight them. The GV is modelled in the log domain so that CAT's
-interpolation and extrapolation of it (``GlobalVariance.log_mean``) can never give a negative
-variance; its mean is a CAT mean like the states' (cluster means weighted by lambda).
+GV's, weighted as Toda and Tokuda do (w = 1 there; ``DEFAULT_GV_WEIGHT`` here). The GV is
+modelled in the log domain so that CAT's interpolation and extrapolation of it
+(``GlobalVariance.log_mean``) can never give a negative variance; its mean is a CAT mean like the
+states' (cluster means weighted by lambda).
 
 The optimum is found by Gauss-Newton from MLPG's trajectory scaled to the target variance (HTS's
 starting point): the Hessian of the HMM term is MLPG's banded matrix, and the GV term adds a rank-one
@@ -262,8 +264,8 @@ def _optimise(
     """Maximise -1/2 c'Ac + b'c - (log v(c) - target)^2 / (2 spread) in every dimension.
 
     All dimensions step together (they are independent); each keeps its own line-search rate and
-    stops on its own once its objective no longer rises. Arrays are dimension-major, so that each
-    dimension's trajectory is contiguous for LAPACK.
+    stops on its own once its objective no longer rises. Arrays are dimension-major, so that the
+    dimensions' trajectories lie end to end for LAPACK.
 
     Parameters
     ----------
@@ -280,14 +282,13 @@ def _optimise(
     -------
     ndarray (D, T)
     """
-    dims, _ = start.shape
+    dims, frames = start.shape
     weight = mask.astype(float)
     counted = float(weight.sum())
 
     def centre(c):  # deviations from the counted frames' mean, zero on the others
         return (c - (c @ weight / counted)[:, None]) * weight
 
-    frames = start.shape[1]
     # Every dimension's banded Cholesky factor at once: the systems laid end to end (mlpg does the same).
     factor, info = dpbtrf(stacked_bands(bands), lower=0)
     if info != 0:
