@@ -11,13 +11,13 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
-LUMA_WEIGHTS = np.array([0.299, 0.587, 0.114])
+LUMA = np.array([0.299, 0.587, 0.114])  # ITU-R BT.601: the one luma weighting of the project
 
 
 def luma(image: np.ndarray) -> np.ndarray:
     """ndarray (H, W) float64 of an RGB image (H, W, 3) (a grey image is returned as float)."""
     image = np.asarray(image, float)
-    return image @ LUMA_WEIGHTS if image.ndim == 3 else image
+    return image @ LUMA if image.ndim == 3 else image
 
 
 def ssim_map(a: np.ndarray, b: np.ndarray, data_range: float = 255.0) -> np.ndarray:

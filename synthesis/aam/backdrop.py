@@ -24,6 +24,8 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+from synthesis.image_quality import LUMA
+
 # Smoothing of the variance maps before they are compared (pixels): single pixels' variances are
 # noisy, and a head layer is a region, not a speckle.
 VARIANCE_SMOOTHING = 3.0
@@ -168,7 +170,7 @@ def _grey_variance(images: np.ndarray) -> np.ndarray:
     rows, so that a float copy of every frame is never held at once)."""
     height = images.shape[1]
     out = np.empty(images.shape[1:3], np.float32)
-    weights = np.array([0.299, 0.587, 0.114], np.float32)
+    weights = LUMA.astype(np.float32)
     for top in range(0, height, 32):
         grey = images[:, top : top + 32].astype(np.float32) @ weights
         out[top : top + 32] = grey.var(axis=0)

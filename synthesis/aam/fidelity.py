@@ -16,7 +16,7 @@ import cv2
 import numpy as np
 
 from synthesis.aam.model import AAM
-from synthesis.aam.procrustes import apply, invert, similarity
+from synthesis.aam.procrustes import apply
 from synthesis.geometry.warp import rasterise
 from synthesis.image_quality import outline_band, psnr, ssim
 
@@ -42,7 +42,7 @@ def reconstruct(aam: AAM, image: np.ndarray, landmarks: np.ndarray) -> tuple[np.
     """
     points = landmarks[aam.point_index_] if len(landmarks) != len(aam.mean_shape_) else landmarks
     params = aam.encode(image, points)
-    placement = invert(similarity(points, aam.mean_shape_))
+    placement = aam.placement_for(points)
     height, width = image.shape[:2]
     return aam.render(params, (width, height), placement), params, placement
 
@@ -59,11 +59,9 @@ def region_masks(aam: AAM, params: np.ndarray, placement: np.ndarray, size: tupl
     face = face_labels >= 0
     head = face.copy()
     if aam.extension_ is not None:
-        ext = aam.extension_
-        ext_points = apply(placement, (ext["shape_mean"] + params @ ext["shape_modes"]).reshape(-1, 2))
         # The extension's mesh numbers the face's vertices first, then its own (as render does).
-        ext_mesh = np.vstack([image_shape, ext_points])
-        head |= rasterise(ext_mesh, ext["reference"].triangles, (width, height)) >= 0
+        ext_mesh = np.vstack([image_shape, apply(placement, aam.extension_shape(params))])
+        head |= rasterise(ext_mesh, aam.extension_["reference"].triangles, (width, height)) >= 0
     mouth = np.zeros_like(face)
     inner = aam.groups_.get("lips_inner")
     if inner:

@@ -141,7 +141,7 @@ class AAM:
         samples = [s for s in (data.frames, data.rotation, data.blink) if s is not None]
         images = np.concatenate([s.images for s in samples])
         points = np.concatenate([s.landmarks[:, self.point_index_] for s in samples])
-        placements = np.stack([invert(similarity(p, self.mean_shape_)) for p in points])
+        placements = np.stack([self.placement_for(p) for p in points])
         height, width = images.shape[1:3]
         face = rasterise(apply(self.placement_, self.mean_shape_), self.reference_.triangles, (width, height)) >= 0
         layers = BackdropLayers.fit(images, placements, self.placement_, face)
@@ -286,6 +286,17 @@ class AAM:
         }
 
     # ------------------------------------------------------------------ using
+    def placement_for(self, points: np.ndarray) -> np.ndarray:
+        """The model frame -> image similarity (2, 3) of a face whose vertices (V, 2) are ``points``
+        (the inverse of the one :meth:`to_model_frame` applies)."""
+        return invert(similarity(points, self.mean_shape_))
+
+    def extension_shape(self, params: np.ndarray) -> np.ndarray:
+        """The extension's own points (hair, ears, neck) in the model frame for parameters c:
+        ndarray (E, 2). Only for ``full``."""
+        ext = self.extension_
+        return (ext["shape_mean"] + np.asarray(params, float) @ ext["shape_modes"]).reshape(-1, 2)
+
     def to_model_frame(self, landmarks: np.ndarray) -> np.ndarray:
         """A face's landmarks (V, 2) in the model frame, by the similarity that best fits the mean."""
         return apply(similarity(landmarks, self.mean_shape_), landmarks)
@@ -378,9 +389,7 @@ class AAM:
         else:
             # Face and extension in one warp, from an atlas holding both reference frames: they
             # share the face outline, so one pass also leaves no seam between them.
-            ext = self.extension_
-            ext_points = (ext["shape_mean"] + params @ ext["shape_modes"]).reshape(-1, 2)
-            dst = np.vstack([image_shape, image_shape, apply(placement, ext_points)])
+            dst = np.vstack([image_shape, image_shape, apply(placement, self.extension_shape(params))])
         frame = backdrop.copy()
         # Only the box warp_into paints is composited in floating point; the rest of the frame is
         # the backdrop as it is.

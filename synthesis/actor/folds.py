@@ -19,12 +19,13 @@ import numpy as np
 
 from synthesis.actor.expression import ACTIONS, FACIAL_ACTIONS
 from synthesis.actor.identity import Identity
+from synthesis.image_quality import LUMA as IMAGE_LUMA
 
 # The happy face's cheek raise and corner pull give full folds.
 FULL_CHEEK_RAISE = FACIAL_ACTIONS["happy"]["cheek_raise"]
 FULL_CORNER_UP = FACIAL_ACTIONS["happy"]["corner_up"]
 MAX_FOLDS = 1.6  # an intensity above 1 deepens them further, up to this factor
-LUMA = np.array([0.299, 0.587, 0.114], np.float32)
+LUMA = IMAGE_LUMA.astype(np.float32)
 
 
 @dataclass(frozen=True)
