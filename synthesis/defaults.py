@@ -57,13 +57,13 @@ def ensure_default_voice(
     if (voice_dir / "voice.json").is_file():
         try:
             cached = load_voice(voice_dir)
-            current = cached.gv is not None and cached.aam.backdrop_layers is not None
+            current = cached.gv is not None and cached.aam.backdrop_layers is not None and cached.speech is not None
         except ModelFileError:
             current = False
         if current:
             return voice_dir
-        # A cache written by an older version of this software (refused, or without the GV model
-        # and the backdrop layers that every voice now has): rebuild it.
+        # A cache written by an older version of this software (refused, or without the GV model,
+        # the backdrop layers or the speech streams that every default voice now has): rebuild it.
         shutil.rmtree(voice_dir)
         (VAR_DIR / "models" / f"default-{kind}.npz").unlink(missing_ok=True)
     from synthesis.aam import AAM, TrainingSet, save_model

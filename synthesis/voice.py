@@ -2,8 +2,9 @@
 turns text and expression weights into video with speech.
 
 A voice is a directory: ``voice.json`` (format, version, inventory, training facts), ``aam.npz``
-(the face model) and ``cat.npz`` (trees, cluster means, variances, weights, and from version 2 the
-global-variance model). No pickle anywhere.
+(the face model) and ``cat.npz`` (trees, cluster means, variances, weights, from version 2 the
+global-variance model, and from version 3 the acoustic streams of speech with theirs). No pickle
+anywhere. docs/voice-format.md describes the files.
 """
 
 from __future__ import annotations
@@ -23,6 +24,7 @@ from synthesis import EMOTIONS, __version__
 from synthesis.aam import AAM, load_model, save_model
 from synthesis.errors import ArgumentError, ModelFileError, UsageError
 from synthesis.files import check_format, check_new_directory, staged_directory
+from synthesis.hmm.acoustic import GV_STREAMS, STREAMS, SpeechModel
 from synthesis.hmm.cat import CATStream
 from synthesis.hmm.features import MODEL_RATE, to_video_rate
 from synthesis.hmm.gv import GlobalVariance
@@ -31,8 +33,11 @@ from synthesis.lip_closure import keep_closures
 from synthesis.progress import Progress
 
 VOICE_FORMAT = "vtts-voice"
-VOICE_VERSION = 2  # 2: the AAM stream's global-variance model (version 1 voices load without it)
+# 2: the AAM stream's global-variance model (version 1 voices load without it)
+# 3: the acoustic streams (versions 1 and 2 load as video-only voices, which speak with an engine)
+VOICE_VERSION = 3
 LEAD_IN = 0.2
+ENGINES = ("model", "festival", "espeak")
 
 
 @dataclass
@@ -44,6 +49,12 @@ class Voice:
     fps: float
     info: dict = field(default_factory=dict)
     gv: GlobalVariance | None = None  # of the AAM stream; None for a voice from before version 2
+    speech: SpeechModel | None = None  # the acoustic streams; None for a video-only voice
+
+    @property
+    def version(self) -> int:
+        """The oldest format version that holds everything this voice has."""
+        return int(self.info.get("_loaded_version", VOICE_VERSION))
 
 
 def _stream_arrays(stream: CATStream, prefix: str) -> tuple[dict, dict]:
@@ -81,8 +92,17 @@ def save_voice(voice: Voice, directory: Path) -> None:
         duration_arrays, duration_meta = _stream_arrays(voice.duration, "dur")
         gv_arrays = {}
         if voice.gv is not None:
-            gv_arrays = {"gv_cluster_log_means": voice.gv.cluster_log_means, "gv_log_variances": voice.gv.log_variances}
-        np.savez(temporary / "cat.npz", **stream_arrays, **duration_arrays, **gv_arrays)
+            gv_arrays = _gv_arrays(voice.gv, "gv")
+        speech_arrays, speech_meta = {}, None
+        if voice.speech is not None:
+            speech_meta = {"streams": {}, "gv": sorted(voice.speech.gv)}
+            for name, stream in voice.speech.streams.items():
+                arrays, speech_meta["streams"][name] = _stream_arrays(stream, name)
+                speech_arrays.update(arrays)
+            for name, model in voice.speech.gv.items():
+                speech_arrays.update(_gv_arrays(model, f"{name}_gv"))
+            speech_meta.update(_speech_layout())
+        np.savez(temporary / "cat.npz", **stream_arrays, **duration_arrays, **gv_arrays, **speech_arrays)
         meta = {
             "format": VOICE_FORMAT,
             "version": VOICE_VERSION,
@@ -94,9 +114,39 @@ def save_voice(voice: Voice, directory: Path) -> None:
             "stream": stream_meta,
             "duration": duration_meta,
             "gv": voice.gv is not None,
-            "info": voice.info,
+            "speech": speech_meta,
+            "info": {k: v for k, v in voice.info.items() if not k.startswith("_")},
         }
         (temporary / "voice.json").write_text(json.dumps(meta, indent=1) + "\n")
+
+
+def _gv_arrays(model: GlobalVariance, prefix: str) -> dict[str, np.ndarray]:
+    return {f"{prefix}_cluster_log_means": model.cluster_log_means, f"{prefix}_log_variances": model.log_variances}
+
+
+def _gv_from(arrays: dict, prefix: str) -> GlobalVariance:
+    return GlobalVariance(arrays[f"{prefix}_cluster_log_means"], arrays[f"{prefix}_log_variances"])
+
+
+def _speech_layout() -> dict:
+    """What the acoustic streams' dimensions mean: a voice from another layout is refused."""
+    from synthesis.acoustics.world import BAND_EDGES, MCEP_ORDER, SAMPLE_RATE
+
+    return {"sample_rate": SAMPLE_RATE, "mcep_order": MCEP_ORDER, "band_edges": list(BAND_EDGES)}
+
+
+def _speech_from(arrays: dict, meta: dict, source: Path) -> SpeechModel:
+    streams = {name: _stream_from(arrays, meta["streams"][name], name) for name in STREAMS}
+    gv = {name: _gv_from(arrays, f"{name}_gv") for name in meta["gv"]}
+    expected = {"mcep": 3 * meta["mcep_order"], "lf0": 3, "vuv": 1, "bap": 3 * (len(meta["band_edges"]) - 1)}
+    for name, stream in streams.items():
+        if stream.means_[0][0].shape[1] != expected[name]:
+            raise ModelFileError(f"{source}: its {name} stream has the wrong number of dimensions: retrain the voice")
+    for name, model in gv.items():
+        dims = expected[name] // 3
+        if model.cluster_log_means.shape != (streams[name].n_clusters, dims) or model.log_variances.shape != (dims,):
+            raise ModelFileError(f"{source}: the {name} stream's GV model does not fit it: retrain the voice")
+    return SpeechModel(streams, gv)
 
 
 def load_voice(directory: Path) -> Voice:
@@ -112,7 +162,7 @@ def load_voice(directory: Path) -> Voice:
         meta,
         source=meta_path,
         expected=VOICE_FORMAT,
-        versions={1, VOICE_VERSION},
+        versions={1, 2, VOICE_VERSION},
         what="a voice",
         remedy="retrain the voice",
     )
@@ -123,10 +173,9 @@ def load_voice(directory: Path) -> Voice:
             arrays = {k: data[k] for k in data.files}
         stream = _stream_from(arrays, meta["stream"], "aam")
         duration = _stream_from(arrays, meta["duration"], "dur")
-        gv = None
-        if meta.get("gv"):
-            gv = GlobalVariance(arrays["gv_cluster_log_means"], arrays["gv_log_variances"])
-    except (OSError, zipfile.BadZipFile, KeyError, ValueError) as error:
+        gv = _gv_from(arrays, "gv") if meta.get("gv") else None
+        speech = _speech_from(arrays, meta["speech"], directory / "cat.npz") if meta.get("speech") else None
+    except (OSError, zipfile.BadZipFile, KeyError, ValueError, TypeError) as error:
         raise ModelFileError(
             f"{directory / 'cat.npz'} is damaged or incomplete ({error}): retrain the voice"
         ) from error
@@ -140,8 +189,9 @@ def load_voice(directory: Path) -> Voice:
         or not (np.all(np.isfinite(gv.cluster_log_means)) and np.all(gv.log_variances > 0))
     ):
         raise ModelFileError(f"{directory / 'cat.npz'}: its global-variance model does not fit the voice: retrain it")
-    info = meta.get("info") or {}
-    return Voice(aam, stream, duration, tuple(meta["inventory"]), float(meta["fps"]), info, gv)
+    info = dict(meta.get("info") or {})
+    info["_loaded_version"] = meta["version"]
+    return Voice(aam, stream, duration, tuple(meta["inventory"]), float(meta["fps"]), info, gv, speech)
 
 
 def check_voice_meta(meta: dict, source: Path) -> None:
@@ -162,6 +212,27 @@ def check_voice_meta(meta: dict, source: Path) -> None:
     check.get(meta, "info", dict, optional=True)
     # Whether cat.npz holds a GV model: every voice from version 2 says so; version 1 had none.
     check.get(meta, "gv", bool, optional=meta.get("version") == 1)
+    # The acoustic streams: a mapping from version 3 (null for a video-only voice); none before.
+    speech = check.get(meta, "speech", dict, optional=True)
+    if meta.get("version", 0) >= 3 and "speech" not in meta:
+        raise check.fail("speech", "is missing (null for a voice without speech streams)")
+    if speech is not None:
+        streams = check.mapping(check.get(speech, "streams", dict, "speech."), "speech.streams")
+        for name in STREAMS:
+            stream = check.mapping(check.get(streams, name, dict, "speech.streams."), f"speech.streams.{name}")
+            check.number(stream, "n_states", 1, 20, f"speech.streams.{name}.", integer=True)
+            check.number(stream, "n_emotions", len(EMOTIONS), len(EMOTIONS), f"speech.streams.{name}.", integer=True)
+            check.get(stream, "log_likelihood", list, f"speech.streams.{name}.")
+        gv_names = check.strings(speech, "gv", "speech.")
+        if not set(gv_names) <= set(GV_STREAMS):
+            raise check.fail("speech.gv", f"names streams without a GV model (only {', '.join(GV_STREAMS)} have one)")
+        layout = _speech_layout()
+        if (
+            check.get(speech, "sample_rate", int, "speech.") != layout["sample_rate"]
+            or check.get(speech, "mcep_order", int, "speech.") != layout["mcep_order"]
+            or check.get(speech, "band_edges", list, "speech.") != layout["band_edges"]
+        ):
+            raise check.fail("speech", "is of another vocoder layout (sample rate, mel-cepstrum order or bands)")
 
 
 @dataclass
@@ -215,26 +286,25 @@ class Synthesizer:
 
     def __init__(self, voice: Voice | Path | str):
         self.voice = voice if isinstance(voice, Voice) else load_voice(Path(voice))
-        if speech_engine(self.voice) == "festival":
+        if front_end(self.voice) == "festival":
             from synthesis.frontend import festival
 
             festival.prestart()  # festival loads while the first sentence is analysed
 
-    def speaker(self, vector: np.ndarray):
-        """The sentence-to-speech function of this voice's engine in the expression ``vector``:
-        festival's voice with the emotion's delivery for a voice the default actor's corpus
-        trained, ``None`` (espeak-ng with ``prosody_for``) for the others."""
-        if speech_engine(self.voice) != "festival":
+    def speaker(self, vector: np.ndarray, engine: str):
+        """The sentence-to-speech function of ``engine`` in the expression ``vector``: festival's
+        voice with the emotion's delivery, or ``None`` (espeak-ng with ``prosody_for``)."""
+        if engine != "festival":
             return None
         from synthesis.actor.speech import actor_speech
 
         return lambda sentence: actor_speech(sentence, vector, "festival")
 
     def timer(self, vector: np.ndarray):
-        """The sentence-to-phones function that matches ``speaker(vector)`` to the sample and
-        returns silence in place of speech (festival's timing voice, a fifth of the time), or
-        ``None`` when the speaker is quick enough to wait for (espeak-ng)."""
-        if speech_engine(self.voice) != "festival":
+        """The sentence-to-phones function of this voice's front end that returns silence in
+        place of speech (festival's timing voice, a fifth of the time), or ``None`` when the front
+        end is quick enough to speak (espeak-ng)."""
+        if front_end(self.voice) != "festival":
             return None
         from synthesis.actor.speech import actor_timing
 
@@ -248,6 +318,7 @@ class Synthesizer:
         durations: str = "audio",
         speech: bool = True,
         gv: bool = True,
+        engine: str | None = None,
         fps: float | None = None,
         size: int | None = None,
     ) -> Synthesis:
@@ -257,63 +328,75 @@ class Synthesizer:
         ----------
         weights : dict of emotion name to weight, or ndarray of shape (6,)
         durations : {"audio", "model"}
-            Phone durations from the speech synthesizer (festival's for the default actor's voices,
-            espeak-ng's for the others; lips and audio agree), or from the voice's duration model
-            (asked for explicitly: video timed this way is not the AV clip's picture).
+            Phone durations from the speech (the voice's duration model for its own speech, festival's
+            or espeak-ng's for theirs; lips and audio agree), or from the voice's duration model
+            whatever speaks (asked for explicitly: video timed this way with an engine's speech is
+            not the AV clip's picture).
         speech : bool
             Whether the clip has sound. ``False`` keeps the speech's timing (with
             ``durations="audio"``) but leaves the audio silent, so a video-only stimulus is frame for
-            frame the picture of its AV counterpart, and festival's voice is never run for it.
+            frame the picture of its AV counterpart, and no engine is run for it.
         gv : bool
-            Generate with the voice's global-variance model, when it has one (its closures kept,
-            ``synthesis.lip_closure``); ``False`` is plain MLPG, smoother than the recordings.
+            Generate with the voice's global-variance models, when it has them (the lips' closures
+            kept, ``synthesis.lip_closure``); ``False`` is plain MLPG, smoother than the recordings.
+        engine : {"model", "festival", "espeak"}, optional
+            Who speaks: the voice's own acoustic streams (``"model"``, the default for a voice that has
+            them), festival's HMM voice with the emotion's delivery (the default actor's recording
+            voice, the default for its video-only voices) or espeak-ng with the emotion's prosody.
         """
-        from synthesis.actor.expression import check_weight, emotion_vector, prosody_for
+        from synthesis.actor.expression import prosody_for
         from synthesis.frontend.analysis import analyse
-        from synthesis.hmm.generation import expression_lambda, generate_trajectory, phone_frames_from_times
+        from synthesis.hmm.generation import (
+            expression_lambda,
+            generate_trajectory,
+            phone_frames_from_times,
+            plan_states,
+        )
 
-        try:
-            if isinstance(weights, dict):
-                vector = emotion_vector(weights)
-            else:
-                vector = np.asarray(weights, float)
-                if vector.shape != (len(EMOTIONS),):
-                    raise ValueError(f"weights of shape {vector.shape}: give one per emotion ({len(EMOTIONS)})")
-                for name, value in zip(EMOTIONS, vector, strict=True):
-                    check_weight(name, float(value))
-        except ValueError as error:
-            raise UsageError(str(error)) from error
+        vector = expression_vector(weights)
         if durations not in ("audio", "model"):
             raise UsageError(f"durations={durations!r} must be 'audio' or 'model'")
         voice = self.voice
+        engine = check_engine(voice, engine)
         check_trained(voice, vector)
         lam = expression_lambda(vector, voice.stream.weights_)
-        prosody, speaker, timer = prosody_for(vector), self.speaker(vector), self.timer(vector)
+        prosody, speaker = prosody_for(vector), self.speaker(vector, engine)
+        timer = self.timer(vector) if engine == "model" or speaker is not None else None
         # Festival's voice takes most of the time from text to clip: its timing voice gives the
         # phones first, and the voice speaks in the background while the face is generated and
-        # rendered (video without audio does not wait for it at all).
+        # rendered (video without audio does not wait for it at all). The model's own speech needs
+        # only the phones and their contexts.
         utterance = analyse(text, prosody, lead_in=LEAD_IN, speak=timer or speaker)
         spoken = None
-        if timer is not None and durations == "audio" and speech:
+        if speaker is not None and timer is not None and durations == "audio" and speech:
             spoken = _background().submit(analyse, text, prosody, lead_in=LEAD_IN, speak=speaker)
-        frames = phone_frames_from_times(utterance.phones, utterance.duration) if durations == "audio" else None
+        by_model = engine == "model" or durations == "model"
+        frames = None if by_model else phone_frames_from_times(utterance.phones, utterance.duration)
+        asked = voice.stream.asked_questions()
+        if engine == "model":
+            asked = np.union1d(asked, voice.speech.asked_questions())
+        plan = plan_states(voice.duration, voice.inventory, utterance.contexts, frames, lam, asked)
         static, used = generate_trajectory(
             voice.stream,
             voice.duration,
             voice.inventory,
             utterance.contexts,
-            frames,
+            None,
             lam,
             voice.gv if gv else None,
             partial(keep_closures, voice.aam),
+            plan,
         )
         fps = fps or voice.fps
-        # With espeak's timings the clip covers the whole speech, in whole frames, as a recording of
-        # it does (record-corpus): rounding to model frames first could drop the last video frame,
+        # With an engine's timings the clip covers the whole speech, in whole frames, as a recording
+        # of it does (record-corpus): rounding to model frames first could drop the last video frame,
         # and a clip one frame shorter than the recording of its sentence told the systems apart.
-        seconds = utterance.duration if durations == "audio" else sum(used) / MODEL_RATE
+        seconds = sum(used) / MODEL_RATE if by_model else utterance.duration
         n_frames = max(int(np.ceil(seconds * fps - 1e-9)), 1)
         params = to_video_rate(static, fps, n_frames) * voice.aam.mode_sd_
+        size = size or int(voice.aam.backdrop_.shape[0])
+        if engine == "model":
+            return self._with_model_speech(params, plan, utterance.phones, lam, gv, speech, fps, size)
         total = int(round(n_frames / fps * utterance.sample_rate))
         if spoken is not None:
             # Queued behind the speech on the same worker, so it only waits for a finished future.
@@ -321,8 +404,31 @@ class Synthesizer:
         else:
             audible = durations == "audio" and speech
             audio = _clip_audio(utterance if audible else None, total, utterance.phones)
-        size = size or int(voice.aam.backdrop_.shape[0])
         return Synthesis(params, audio, utterance.sample_rate, fps, utterance.phones, size, voice.aam)
+
+    def _with_model_speech(
+        self, params, plan, spoken_phones, lam, gv: bool, speech: bool, fps: float, size: int
+    ) -> Synthesis:
+        """The clip whose audio the voice's acoustic streams generate on the face's own plan."""
+        from synthesis.acoustics.world import SAMPLE_RATE, synthesise
+        from synthesis.frontend.labels import TimedPhone
+        from synthesis.hmm.acoustic import generate_speech
+        from synthesis.hmm.generation import expand
+
+        voice = self.voice
+        edges = np.concatenate([[0], np.cumsum(plan.phone_frames)]) / MODEL_RATE
+        phones = [
+            TimedPhone(phone.name, float(edges[i]), float(edges[i + 1]), phone.word)
+            for i, phone in enumerate(spoken_phones)
+        ]
+        total = int(round(len(params) / fps * SAMPLE_RATE))
+        audio = np.zeros(total, np.int16)
+        if speech:
+            state_means = {name: expand(stream, plan, lam) for name, stream in voice.speech.streams.items()}
+            features = generate_speech(voice.speech, state_means, lam, plan.speech(), gv)
+            wave = synthesise(features)
+            audio[: min(total, len(wave))] = wave[:total]
+        return Synthesis(params, audio, SAMPLE_RATE, fps, phones, size, voice.aam)
 
 
 _pool: tuple[int, ThreadPoolExecutor] | None = None
@@ -352,12 +458,54 @@ def _clip_audio(spoken, total: int, phones: list) -> np.ndarray:
     return audio
 
 
-def speech_engine(voice: Voice) -> str:
-    """``"festival"`` for a voice trained on a corpus that festival spoke (the default actor's), so
-    that ``say`` speaks with the voice, the timing and the phone set its face learned from;
-    ``"espeak"`` for the others (imported recordings, whose labels come from espeak-ng's alignment,
-    and voices from before the field)."""
+def front_end(voice: Voice) -> str:
+    """Whose phones and timing the voice learned: ``"festival"`` for a voice trained on a corpus
+    that festival spoke (the default actor's), so that its phone set and contexts are festival's;
+    ``"espeak"`` for the others (imported recordings, whose labels come from an alignment, and
+    voices from before the field)."""
     return voice.info.get("speech", "espeak")
+
+
+def default_engine(voice: Voice) -> str:
+    """The voice's own speech when it has acoustic streams, else the engine its corpus spoke with."""
+    return "model" if voice.speech is not None else front_end(voice)
+
+
+def check_engine(voice: Voice, engine: str | None) -> str:
+    """``engine`` (or the voice's default) if this voice can speak with it; ``UsageError`` if not."""
+    engine = default_engine(voice) if engine is None else engine
+    if engine not in ENGINES:
+        raise UsageError(f"speech engine {engine!r}: choose from {', '.join(ENGINES)}")
+    if engine == "model" and voice.speech is None:
+        raise UsageError(
+            "this voice has no speech streams (trained with --streams video, or before version 3): "
+            f"speak with {front_end(voice)}, or train it again with --streams av"
+        )
+    if engine != "model" and engine != front_end(voice):
+        # The voice's phone set and contexts are its front end's: another engine's phones would
+        # not be the ones its trees were grown on, nor its lips timed to them.
+        raise UsageError(
+            f"speech engine {engine!r}: this voice learned {front_end(voice)}'s phones; speak with "
+            f"{' or '.join(e for e in ('model', front_end(voice)) if e != 'model' or voice.speech is not None)}"
+        )
+    return engine
+
+
+def expression_vector(weights: dict[str, float] | np.ndarray) -> np.ndarray:
+    """Expression weights as a vector (6,), checked: ``UsageError`` naming a bad weight."""
+    from synthesis.actor.expression import check_weight, emotion_vector
+
+    try:
+        if isinstance(weights, dict):
+            return emotion_vector(weights)
+        vector = np.asarray(weights, float)
+        if vector.shape != (len(EMOTIONS),):
+            raise ValueError(f"weights of shape {vector.shape}: give one per emotion ({len(EMOTIONS)})")
+        for name, value in zip(EMOTIONS, vector, strict=True):
+            check_weight(name, float(value))
+        return vector
+    except ValueError as error:
+        raise UsageError(str(error)) from error
 
 
 def check_trained(voice: Voice, vector: np.ndarray) -> None:
@@ -379,15 +527,30 @@ def train_voice(
     *,
     realign: int = 0,
     mdl_factor: float = 2.0,
+    streams: str = "av",
     progress: Progress | None = None,
 ) -> Voice:
-    """Train a voice from a corpus and an AAM and write it to ``output`` (a new directory);
-    ``progress`` is told the number of steps (sentences encoded, then tree-growing rounds) and
-    each one done."""
+    """Train a voice from a corpus and an AAM and write it to ``output`` (a new directory).
+
+    ``streams="av"`` trains the acoustic streams from the corpus's audio beside the face's
+    (clips whose audio is missing, silent, clipped or shorter than their labels are left out of
+    them and named in ``info["speech_notes"]``); ``"video"`` trains the face alone, which then
+    speaks with an engine. ``progress`` is told the number of steps (sentences encoded, then
+    tree-growing rounds) and each one done."""
     import time
 
     from synthesis.corpus import Corpus
-    from synthesis.hmm.training import N_STATES, fit_global_variance, prepare, train_streams
+    from synthesis.hmm.acoustic import STREAMS
+    from synthesis.hmm.training import (
+        N_STATES,
+        align_states,
+        alignment_rounds,
+        fit_global_variance,
+        prepare,
+        speech_problems,
+        train_speech,
+        train_streams,
+    )
 
     output = Path(output)
     check_new_directory(output)
@@ -395,6 +558,8 @@ def train_voice(
         raise ArgumentError("realign", realign, "must be >= 0")
     if mdl_factor <= 0:
         raise ArgumentError("mdl_factor", mdl_factor, "must be > 0")
+    if streams not in ("av", "video"):
+        raise ArgumentError("streams", streams, "must be av or video")
     corpus = Corpus.open(corpus_dir)
     aam = aam_path if isinstance(aam_path, AAM) else load_model(aam_path)
     missing = [g for g in aam.groups_ if g not in corpus.groups]
@@ -402,13 +567,21 @@ def train_voice(
         raise UsageError(f"the AAM's points do not match the corpus's ({', '.join(missing) or 'point count'})")
     start = time.perf_counter()
     sentences = corpus.clips("speech", "train")
+    if streams == "av":
+        speech_problems(corpus, sentences)  # a corpus without usable audio is refused before the work starts
     tick = None
     if progress is not None:
-        progress.start(len(sentences) + N_STATES * (realign + 1))
+        speech_rounds = len(STREAMS) if streams == "av" else 0
+        rounds = alignment_rounds(realign, streams == "av") + 1 + speech_rounds
+        progress.start(len(sentences) + N_STATES * rounds)
         tick = progress.tick
-    data = prepare(corpus, aam, tick)
-    stream, duration, _ = train_streams(data, realign=realign, mdl_factor=mdl_factor, progress=tick)
+    data = prepare(corpus, aam, tick, speech=streams == "av")
+    boundaries = align_states(data, realign, mdl_factor=mdl_factor, progress=tick)
+    stream, duration, _ = train_streams(data, mdl_factor=mdl_factor, progress=tick, boundaries=boundaries)
     gv = fit_global_variance(stream, data)
+    speech = None
+    if streams == "av":
+        speech = train_speech(data, boundaries, progress=tick)
     info = {
         "corpus": str(corpus_dir),
         "aam_kind": aam.kind,
@@ -416,6 +589,10 @@ def train_voice(
         "phones": len(data.phones),
         "leaves": stream.n_leaves(),
         "duration_leaves": duration.n_leaves(),
+        "streams": streams,
+        "speech_leaves": speech.n_leaves() if speech is not None else 0,
+        "speech_sentences": len(data.speech),
+        "speech_notes": data.speech_notes,
         "realign": realign,
         "mdl_factor": mdl_factor,
         "seconds": time.perf_counter() - start,
@@ -424,6 +601,6 @@ def train_voice(
         # The voice speaks as its corpus was spoken (phone set, timing, voice): see speech_engine.
         "speech": "festival" if corpus.index.get("speech", "").startswith("festival") else "espeak",
     }
-    voice = Voice(aam, stream, duration, data.inventory, corpus.fps, info, gv)
+    voice = Voice(aam, stream, duration, data.inventory, corpus.fps, info, gv, speech)
     save_voice(voice, output)
     return voice

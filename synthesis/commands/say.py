@@ -33,11 +33,19 @@ def add_parser(subparsers, name: str) -> None:
         help="av: video with speech; video: no audio track; audio: speech only (.wav or .m4a)",
     )
     parser.add_argument(
+        "--speech",
+        choices=("model", "festival", "espeak"),
+        help="who speaks: model, the voice's own acoustic streams (the default for a voice trained with them); "
+        "festival, the HMM voice that spoke the default actor's corpus, with the emotion's delivery; espeak, "
+        "espeak-ng with the emotion's prosody (the baselines)",
+    )
+    parser.add_argument(
         "--timing",
         choices=("speech", "model"),
         default="speech",
-        help="speech: phone timings from the speech synthesizer, so --modality video is the AV clip's "
-        "picture, frame for frame (default); model: from the voice's duration model (video only)",
+        help="speech: phone timings from the speech, so --modality video is the AV clip's picture, frame for "
+        "frame (default; the model's own speech is timed by its duration model); model: from the voice's "
+        "duration model whoever speaks (with festival or espeak: video only)",
     )
     parser.add_argument(
         "--no-gv",
@@ -110,10 +118,10 @@ def run(args: argparse.Namespace) -> int:
     allowed = {"av": (".mp4",), "video": (".mp4",), "audio": (".wav", ".m4a")}[args.modality]
     if suffix not in allowed:
         raise UsageError(f"-o {str(args.output)!r}: --modality {args.modality} writes {' or '.join(allowed)}")
-    if args.timing == "model" and args.modality != "video":
+    if args.timing == "model" and args.modality != "video" and args.speech in ("festival", "espeak"):
         raise UsageError(
-            f"--timing model with --modality {args.modality}: the duration model's timing has no speech to go "
-            "with; use it with --modality video"
+            f"--timing model with --speech {args.speech} and --modality {args.modality}: {args.speech}'s speech "
+            "has its own timing; use --timing model with --modality video, or --speech model"
         )
     check_output(args.output, overwrite=args.overwrite)
     if not args.text.strip():
@@ -122,7 +130,7 @@ def run(args: argparse.Namespace) -> int:
         raise UsageError(f"--size {args.size} must be an even number from {MIN_SIZE} to {MAX_SIZE}")
     if not 1 <= args.fps <= 120:
         raise UsageError(f"--fps {args.fps} must be between 1 and 120")
-    from synthesis.voice import Synthesizer
+    from synthesis.voice import Synthesizer, default_engine
 
     if args.voice is None:
         from synthesis.commands.progress import CountBar, frame_bar
@@ -132,10 +140,17 @@ def run(args: argparse.Namespace) -> int:
             voice_dir = ensure_default_voice(recording=frame_bar("recording the default actor"), training=training)
     else:
         voice_dir = args.voice
-    synthesizer = Synthesizer(voice_dir)
-    if args.gv and synthesizer.voice.gv is None:
-        import sys
+    import sys
 
+    synthesizer = Synthesizer(voice_dir)
+    engine = args.speech or default_engine(synthesizer.voice)
+    if args.speech is None and engine != "model" and args.modality != "video":
+        print(
+            f"note: {voice_dir} has no speech streams (trained with --streams video, or before version 3): "
+            f"speaking with {engine}; train it again with --streams av for its own speech",
+            file=sys.stderr,
+        )
+    if args.gv and synthesizer.voice.gv is None:
         print(
             f"note: {voice_dir} has no global-variance model (a voice from before version 2): generating with "
             "plain MLPG; train it again for generation with GV",
@@ -147,12 +162,13 @@ def run(args: argparse.Namespace) -> int:
         durations="model" if args.timing == "model" else "audio",
         speech=args.modality != "video",
         gv=args.gv,
+        engine=engine,
         fps=args.fps,
         size=args.size,
     )
     write_synthesis(result, args.output, args.modality)
     print(
-        f"wrote {args.output}: {result.n_frames / result.fps:.2f} s, {args.modality}, "
+        f"wrote {args.output}: {result.n_frames / result.fps:.2f} s, {args.modality}, speech by {engine}, "
         + ", ".join(f"{k}={v:g}" for k, v in weights.items())
     )
     return 0

@@ -15,7 +15,9 @@ def add_parser(subparsers, name: str) -> None:
         help="train the CAT-HMM synthesis model (a voice) from a corpus and an AAM",
         description="Encode every training sentence of CORPUS with the AAM, and train cluster-adaptive HMMs "
         "(a bias cluster and one cluster per emotion, each with its own decision trees) over the AAM parameters "
-        "and their deltas, plus a duration model of the same structure. Writes the voice directory VOICE.",
+        "and their deltas, WORLD's acoustic features of the sentences' audio (mel-cepstrum, log F0 with voicing, "
+        "band aperiodicities; each stream with its own trees), and one duration model that times them all. "
+        "Writes the voice directory VOICE.",
     )
     parser.add_argument("corpus", type=Path)
     parser.add_argument("--aam", type=Path, required=True, help="model file from build-aam")
@@ -24,13 +26,21 @@ def add_parser(subparsers, name: str) -> None:
         "--realign",
         type=int,
         default=0,
-        help="Viterbi re-alignment rounds of the states within each phone (default 0)",
+        help="Viterbi re-alignment rounds of the states within each phone, on the spectrum when the voice has "
+        "speech (default 0: equal shares of each phone)",
     )
     parser.add_argument(
         "--mdl",
         type=float,
         default=2.0,
         help="MDL factor of the tree-growing criterion (default 2; larger gives smaller trees)",
+    )
+    parser.add_argument(
+        "--streams",
+        choices=("av", "video"),
+        default="av",
+        help="av: the face and the speech (default); video: the face alone, which then speaks with "
+        "festival or espeak-ng",
     )
     parser.set_defaults(run=run)
 
@@ -41,8 +51,18 @@ def run(args: argparse.Namespace) -> int:
     from synthesis.voice import train_voice
 
     with CountBar("training", "step") as bar:
-        voice = train_voice(args.corpus, args.aam, args.output, realign=args.realign, mdl_factor=args.mdl, progress=bar)
+        voice = train_voice(
+            args.corpus,
+            args.aam,
+            args.output,
+            realign=args.realign,
+            mdl_factor=args.mdl,
+            streams=args.streams,
+            progress=bar,
+        )
     info = voice.info
+    for note in info.get("speech_notes", []):
+        print(f"note: {note}")
     print(
         f"wrote {args.output}: {info['sentences']} sentences, {info['phones']} phones, {info['leaves']} leaves, "
         f"{info['seconds']:.0f} s"

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from synthesis.hmm.mlpg import delta_matrix
+from synthesis.hmm.mlpg import DELTA, with_dynamics
 
 MODEL_RATE = 200.0  # frames per second of the HMM streams
 
@@ -32,4 +32,4 @@ def to_video_rate(params: np.ndarray, fps: float, n_frames: int) -> np.ndarray:
 
 def with_deltas(static: np.ndarray) -> np.ndarray:
     """[c, delta c] of shape (T, 2D), with MLPG's delta window and boundary rule."""
-    return np.hstack([static, delta_matrix(len(static)) @ static])
+    return with_dynamics(static, DELTA)

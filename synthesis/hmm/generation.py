@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import itertools
 from collections.abc import Callable
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -57,6 +58,78 @@ def state_boundaries(n_frames: int, state_durations: np.ndarray) -> np.ndarray:
     return np.concatenate([np.arange(n_frames + 1), np.full(k - n_frames, n_frames)])
 
 
+@dataclass
+class StatePlan:
+    """How many frames each state of each phone takes: one plan for every stream of a voice.
+
+    Attributes
+    ----------
+    answers : ndarray of shape (n_phones, Q) of bool
+        The phones' answers to the voice's questions.
+    phone_frames : list of int
+        Frames of each phone.
+    state_frames : ndarray of shape (n_phones, n_states), int
+    pauses : list of bool
+        Whether each phone is a pause.
+    """
+
+    answers: np.ndarray
+    phone_frames: list[int]
+    state_frames: np.ndarray
+    pauses: list[bool]
+
+    @property
+    def n_frames(self) -> int:
+        return int(self.state_frames.sum())
+
+    def speech(self) -> np.ndarray:
+        """Which frames are speech, not pause: ndarray (T,) of bool."""
+        return speech_frames(self.phone_frames, self.pauses)
+
+
+def plan_states(
+    duration: CATStream,
+    inventory: tuple[str, ...],
+    contexts: list,
+    phone_frames: list[int] | None,
+    lam: np.ndarray,
+    asked: np.ndarray,
+) -> StatePlan:
+    """The state durations of a phone sequence by the duration model in the expression ``lam``.
+
+    Parameters
+    ----------
+    contexts : list of Context
+    phone_frames : list of int, optional
+        Frames of each phone (from a speech synthesizer's timings), which the states then share in
+        proportion to their predicted durations; ``None`` takes them from the duration model.
+    asked : ndarray of int
+        The questions any stream's trees ask (only those are answered).
+    """
+    answers = answer_matrix(contexts, question_set(inventory), np.union1d(asked, duration.asked_questions()))
+    durations, _ = duration.predict(answers, 0, lam)  # (n_phones, n_states)
+    durations = np.maximum(durations, 0.2)
+    if phone_frames is None:
+        phone_frames = [max(int(round(d.sum())), 1) for d in durations]
+    state_frames = np.array(
+        [np.diff(state_boundaries(frames, durations[i])) for i, frames in enumerate(phone_frames)], int
+    ).reshape(len(phone_frames), durations.shape[1])
+    return StatePlan(answers, list(phone_frames), state_frames, [c.phone == PAUSE for c in contexts])
+
+
+def expand(stream: CATStream, plan: StatePlan, lam: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """A stream's Gaussians frame by frame along the plan: means and variances, (T, dims) each."""
+    predicted = [stream.predict(plan.answers, s, lam) for s in range(stream.n_states)]
+    # Frames in order: phone by phone, state by state within each phone.
+    phone_index = np.repeat(np.arange(len(plan.phone_frames)), stream.n_states)
+    state_index = np.tile(np.arange(stream.n_states), len(plan.phone_frames))
+    counts = plan.state_frames.ravel()
+    means = np.stack([predicted[s][0] for s in range(stream.n_states)], axis=1)  # (P, S, dims)
+    variances = np.stack([predicted[s][1] for s in range(stream.n_states)], axis=1)
+    rows = np.repeat(np.arange(len(counts)), counts)
+    return means[phone_index[rows], state_index[rows]], variances[phone_index[rows], state_index[rows]]
+
+
 def generate_trajectory(
     stream: CATStream,
     duration: CATStream,
@@ -66,6 +139,7 @@ def generate_trajectory(
     lam: np.ndarray,
     gv: GlobalVariance | None = None,
     constrain: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = None,
+    plan: StatePlan | None = None,
 ) -> tuple[np.ndarray, list[int]]:
     """Static parameters at MODEL_RATE for a phone sequence.
 
@@ -81,39 +155,33 @@ def generate_trajectory(
     constrain : callable, optional
         ``constrain(plain, with_gv)`` -> trajectory: what GV may not change, applied to its result
         with plain MLPG's beside it (``synthesis.lip_closure.keep_closures``: the lips' closures).
+    plan : StatePlan, optional
+        The state durations, when the caller has planned them already (for several streams);
+        ``contexts`` and ``phone_frames`` are then not looked at.
 
     Returns
     -------
     static : ndarray of shape (T, D)
     phone_frames : list of int
     """
-    asked = np.union1d(stream.asked_questions(), duration.asked_questions())
-    answers = answer_matrix(contexts, question_set(inventory), asked)
-    durations, _ = duration.predict(answers, 0, lam)  # (n_phones, n_states)
-    durations = np.maximum(durations, 0.2)
-    if phone_frames is None:
-        phone_frames = [max(int(round(d.sum())), 1) for d in durations]
-    n_states = stream.n_states
-    state_means = [stream.predict(answers, s, lam) for s in range(n_states)]
-    means, variances = [], []
-    for i, frames in enumerate(phone_frames):
-        bounds = state_boundaries(frames, durations[i])
-        for s in range(n_states):
-            count = bounds[s + 1] - bounds[s]
-            if count:
-                means.append(np.repeat(state_means[s][0][i : i + 1], count, axis=0))
-                variances.append(np.repeat(state_means[s][1][i : i + 1], count, axis=0))
-    means, variances = np.vstack(means), np.vstack(variances)
+    if plan is None:
+        plan = plan_states(duration, inventory, contexts, phone_frames, lam, stream.asked_questions())
+    means, variances = expand(stream, plan, lam)
     plain = mlpg(means, variances)
     if gv is None:
-        return plain, list(phone_frames)
-    speech = speech_frames(phone_frames, [c.phone == PAUSE for c in contexts])
+        return plain, plan.phone_frames
     static = mlpg_gv(
-        means, variances, gv.log_mean(lam), gv.log_variances, modelled=gv.modelled, gv_frames=speech, start=plain
+        means,
+        variances,
+        gv.log_mean(lam),
+        gv.log_variances,
+        modelled=gv.modelled,
+        gv_frames=plan.speech(),
+        start=plain,
     )
     if constrain is not None:
         static = constrain(plain, static)
-    return static, list(phone_frames)
+    return static, plan.phone_frames
 
 
 def phone_frames_from_times(phones, total: float) -> list[int]:

@@ -26,7 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.linalg.lapack import dpbtrf, dpbtrs
 
-from synthesis.hmm.mlpg import DELTA_WINDOW, mlpg, mlpg_system, stacked_bands
+from synthesis.hmm.mlpg import DELTA, mlpg, mlpg_system, stacked_bands, with_dynamics
 
 # The smallest spread of an utterance's log GV across utterances of one emotion: a corpus of a
 # sentence or two per emotion has no spread to measure, and a zero would let GV dominate without end.
@@ -151,7 +151,7 @@ def gv_objective(
     log_gv_mean: np.ndarray,
     log_gv_variance: np.ndarray,
     gv_weight: float = DEFAULT_GV_WEIGHT,
-    window: np.ndarray = DELTA_WINDOW,
+    windows=DELTA,
     gv_frames: np.ndarray | None = None,
 ) -> float:
     """F(c) of the module's docstring, summed over dimensions (to maximise), by direct evaluation
@@ -160,18 +160,16 @@ def gv_objective(
     Parameters
     ----------
     static : ndarray of shape (T, D)
-    means, variances : ndarray of shape (T, 2 * D)
+    means, variances : ndarray of shape (T, (1 + W) * D)
     log_gv_mean, log_gv_variance : ndarray of shape (D,)
     gv_frames : ndarray of shape (T,) of bool, optional
         The frames the GV is taken over; default all.
     """
-    from synthesis.hmm.mlpg import delta_matrix
-
     static = np.asarray(static, float)
     frames, dims = static.shape
-    observed = np.hstack([static, delta_matrix(frames, window) @ static])
+    observed = with_dynamics(static, windows)
     precision = 1.0 / np.asarray(variances, float)
-    precision[[0, -1], dims:] = 0.0  # the edge delta rows are absent, as in MLPG
+    precision[[0, -1], dims:] = 0.0  # the windows' edge rows are absent, as in MLPG
     hmm = -0.5 * np.sum((observed - means) ** 2 * precision)
     log_v = np.log(global_variance(static, gv_frames))
     gv = -0.5 * np.sum((log_v - log_gv_mean) ** 2 / log_gv_variance)
@@ -186,7 +184,7 @@ def mlpg_gv(
     gv_weight: float = DEFAULT_GV_WEIGHT,
     iterations: int = GV_ITERATIONS,
     modelled: np.ndarray | None = None,
-    window: np.ndarray = DELTA_WINDOW,
+    windows=DELTA,
     gv_frames: np.ndarray | None = None,
     start: np.ndarray | None = None,
 ) -> np.ndarray:
@@ -194,7 +192,7 @@ def mlpg_gv(
 
     Parameters
     ----------
-    means, variances : ndarray of shape (T, 2 * D)
+    means, variances : ndarray of shape (T, (1 + W) * D)
         As :func:`synthesis.hmm.mlpg.mlpg`.
     log_gv_mean, log_gv_variance : ndarray of shape (D,)
         The GV model's target (``GlobalVariance.log_mean``) and spread.
@@ -214,11 +212,11 @@ def mlpg_gv(
     -------
     ndarray of shape (T, D)
     """
-    start = mlpg(means, variances, window) if start is None else np.asarray(start, float)
+    start = mlpg(means, variances, windows) if start is None else np.asarray(start, float)
     frames = len(start)
     if frames < 3:
         return start
-    bands, rhs = mlpg_system(means, variances, window)  # (D, 3, T), (T, D)
+    bands, rhs = mlpg_system(means, variances, windows)  # (D, 3, T), (T, D)
     scale = 1.0 / (2 * frames)
     spread = np.asarray(log_gv_variance, float) / gv_weight
     which = np.ones(start.shape[1], bool) if modelled is None else np.asarray(modelled, bool)

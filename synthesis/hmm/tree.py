@@ -101,37 +101,42 @@ def grow_tree(
     floor = variance_floor if variance_floor is not None else np.full(dims, 1e-6)
     threshold = mdl_factor * dims * np.log(max(n_total, 2.0))
     answers_f = answers.astype(float)
-    # node bookkeeping: segments of each open leaf
+
+    def best_split(segments: np.ndarray) -> tuple[float, int] | None:
+        """The best question for a leaf of these segments and its gain, if it beats the threshold."""
+        n, s1, s2 = stats.n[segments], stats.s1[segments], stats.s2[segments]
+        a = answers_f[segments]  # (s, Q)
+        yes_n, yes_s1, yes_s2 = a.T @ n, a.T @ s1, a.T @ s2  # (Q,), (Q, D), (Q, D)
+        tot_n, tot_s1, tot_s2 = n.sum(), s1.sum(0), s2.sum(0)
+        no_n, no_s1, no_s2 = tot_n - yes_n, tot_s1 - yes_s1, tot_s2 - yes_s2
+        valid = (yes_n >= min_occupancy) & (no_n >= min_occupancy)
+        if not valid.any():
+            return None
+        parent = _log_likelihood(np.array(tot_n), tot_s1, tot_s2, floor)
+        gain = _log_likelihood(yes_n, yes_s1, yes_s2, floor) + _log_likelihood(no_n, no_s1, no_s2, floor) - parent
+        gain[~valid] = -np.inf
+        q = int(np.argmax(gain))
+        return (float(gain[q]), q) if gain[q] > threshold else None
+
     nodes = [{"segments": np.arange(len(stats.n)), "question": -1, "yes": -1, "no": -1}]
-    open_leaves = [0]
-    while open_leaves and len([x for x in nodes if x["question"] < 0]) < max_leaves:
-        best = None
-        for node_id in open_leaves:
-            seg = nodes[node_id]["segments"]
-            n, s1, s2 = stats.n[seg], stats.s1[seg], stats.s2[seg]
-            a = answers_f[seg]  # (s, Q)
-            yes_n, yes_s1, yes_s2 = a.T @ n, a.T @ s1, a.T @ s2  # (Q,), (Q, D), (Q, D)
-            tot_n, tot_s1, tot_s2 = n.sum(), s1.sum(0), s2.sum(0)
-            no_n, no_s1, no_s2 = tot_n - yes_n, tot_s1 - yes_s1, tot_s2 - yes_s2
-            valid = (yes_n >= min_occupancy) & (no_n >= min_occupancy)
-            if not valid.any():
-                continue
-            parent = _log_likelihood(np.array(tot_n), tot_s1, tot_s2, floor)
-            gain = _log_likelihood(yes_n, yes_s1, yes_s2, floor) + _log_likelihood(no_n, no_s1, no_s2, floor) - parent
-            gain[~valid] = -np.inf
-            q = int(np.argmax(gain))
-            if gain[q] > threshold and (best is None or gain[q] > best[0]):
-                best = (float(gain[q]), node_id, q)
-        if best is None:
+    # Each open leaf's best split, found once when the leaf is made: a split changes only the two
+    # leaves it makes, so the others' best questions stand (the tree grows in O(leaves), not O(leaves^2)).
+    candidates = {0: best_split(nodes[0]["segments"])}
+    n_leaves = 1
+    while n_leaves < max_leaves:
+        splittable = {node: found for node, found in candidates.items() if found is not None}
+        if not splittable:
             break
-        _, node_id, q = best
+        node_id = max(splittable, key=lambda node: splittable[node][0])
+        _, q = splittable[node_id]
+        del candidates[node_id]
         seg = nodes[node_id]["segments"]
         take = answers[seg, q]
         nodes[node_id].update(question=q, yes=len(nodes), no=len(nodes) + 1)
-        nodes.append({"segments": seg[take], "question": -1, "yes": -1, "no": -1})
-        nodes.append({"segments": seg[~take], "question": -1, "yes": -1, "no": -1})
-        open_leaves.remove(node_id)
-        open_leaves += [len(nodes) - 2, len(nodes) - 1]
+        for child in (seg[take], seg[~take]):
+            candidates[len(nodes)] = best_split(child)
+            nodes.append({"segments": child, "question": -1, "yes": -1, "no": -1})
+        n_leaves += 1
     leaf = np.full(len(nodes), -1)
     leaf_of_segment = np.zeros(len(stats.n), int)
     count = 0

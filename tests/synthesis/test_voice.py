@@ -29,7 +29,7 @@ def test_a_voice_speaks_with_the_voice_its_corpus_was_recorded_with(small_corpus
     assert load_voice(small_voice).info["speech"] == "festival"
     clip = next(c for c in corpus["clips"] if c["kind"] == "speech" and c["emotion"] == "sad")
     recorded, rate = read_wav(root / clip["audio"])
-    result = Synthesizer(small_voice).synthesize(clip["text"], {"sad": 1.0})
+    result = Synthesizer(small_voice).synthesize(clip["text"], {"sad": 1.0}, engine="festival")
     assert result.sample_rate == rate and result.n_frames == clip["frames"]
     np.testing.assert_array_equal(result.audio, recorded)
 
@@ -87,16 +87,17 @@ def test_a_voice_from_before_gv_loads_and_generates_plain_mlpg(small_voice, tmp_
     old.mkdir()
     (old / "aam.npz").write_bytes((small_voice / "aam.npz").read_bytes())
     with np.load(small_voice / "cat.npz") as data:
-        np.savez(old / "cat.npz", **{k: data[k] for k in data.files if not k.startswith("gv_")})
+        np.savez(old / "cat.npz", **{k: data[k] for k in data.files if k.startswith(("aam_", "dur_"))})
     meta = json.loads((small_voice / "voice.json").read_text())
     meta["version"] = 1
-    del meta["gv"]
+    del meta["gv"], meta["speech"]
     (old / "voice.json").write_text(json.dumps(meta))
-    assert load_voice(old).gv is None
+    assert load_voice(old).gv is None and load_voice(old).speech is None
     text = "Five brave violinists."
     old_clip = Synthesizer(old).synthesize(text, {"happy": 1.0}, speech=False)
-    plain = Synthesizer(small_voice).synthesize(text, {"happy": 1.0}, speech=False, gv=False)
-    with_gv = Synthesizer(small_voice).synthesize(text, {"happy": 1.0}, speech=False)
+    festival = {"speech": False, "engine": "festival"}
+    plain = Synthesizer(small_voice).synthesize(text, {"happy": 1.0}, gv=False, **festival)
+    with_gv = Synthesizer(small_voice).synthesize(text, {"happy": 1.0}, **festival)
     np.testing.assert_allclose(old_clip.params, plain.params)
     assert np.abs(with_gv.params - plain.params).max() > 0.05 * np.abs(plain.params).max()
     result = run("say", text, "--voice", old, "--modality", "video", "--size", 64, "-o", tmp_path / "x.mp4")
@@ -105,6 +106,103 @@ def test_a_voice_from_before_gv_loads_and_generates_plain_mlpg(small_voice, tmp_
     (old / "voice.json").write_text(json.dumps(meta))
     with pytest.raises(ModelFileError, match=r"cat\.npz"):
         load_voice(old)
+
+
+def video_only_copy(voice, directory):
+    """``voice`` as a version 2 voice, from before the speech streams."""
+    directory.mkdir()
+    (directory / "aam.npz").write_bytes((voice / "aam.npz").read_bytes())
+    with np.load(voice / "cat.npz") as data:
+        np.savez(directory / "cat.npz", **{k: data[k] for k in data.files if k.startswith(("aam_", "dur_", "gv_"))})
+    meta = json.loads((voice / "voice.json").read_text())
+    meta["version"] = 2
+    del meta["speech"]
+    (directory / "voice.json").write_text(json.dumps(meta))
+    return directory
+
+
+def test_a_voice_from_before_the_speech_streams_speaks_with_its_engine(small_voice, tmp_path):
+    old = video_only_copy(small_voice, tmp_path / "old")
+    assert load_voice(old).speech is None
+    text = "Five brave violinists."
+    old_clip = Synthesizer(old).synthesize(text, {"happy": 1.0})
+    festival = Synthesizer(small_voice).synthesize(text, {"happy": 1.0}, engine="festival")
+    np.testing.assert_array_equal(old_clip.audio, festival.audio)
+    with pytest.raises(UsageError, match="no speech streams"):
+        Synthesizer(old).synthesize(text, {"happy": 1.0}, engine="model")
+    result = run("say", text, "--voice", old, "--size", 64, "-o", tmp_path / "x.mp4")
+    assert result.returncode == 0 and "no speech streams" in result.stderr and "speech by festival" in result.stdout
+    assert_usage_error(run("say", text, "--voice", old, "--speech", "model", "-o", tmp_path / "y.mp4"), "--streams av")
+
+
+def test_damaged_speech_streams_are_refused_by_name(small_voice, tmp_path):
+    broken = tmp_path / "broken"
+    broken.mkdir()
+    for name in ("aam.npz", "cat.npz"):
+        (broken / name).write_bytes((small_voice / name).read_bytes())
+    meta = json.loads((small_voice / "voice.json").read_text())
+    for damage, fragment in (
+        (lambda m: m.pop("speech"), "speech is missing"),
+        (lambda m: m["speech"]["streams"].pop("lf0"), "speech.streams.lf0 is missing"),
+        (lambda m: m["speech"].update(mcep_order=24), "another vocoder layout"),
+        (lambda m: m["speech"].update(gv=["bap"]), "speech.gv"),
+    ):
+        damaged = json.loads(json.dumps(meta))
+        damage(damaged)
+        (broken / "voice.json").write_text(json.dumps(damaged))
+        with pytest.raises(ModelFileError, match=fragment):
+            load_voice(broken)
+    with np.load(small_voice / "cat.npz") as data:
+        np.savez(broken / "cat.npz", **{k: data[k] for k in data.files if not k.startswith("lf0_gv")})
+    (broken / "voice.json").write_text(json.dumps(meta))
+    with pytest.raises(ModelFileError, match=r"cat\.npz"):
+        load_voice(broken)
+
+
+def test_model_speech_and_the_face_share_one_timing(small_voice):
+    """One duration model times both: the audio is silent in the leading pause and speaks from the
+    first phone's planned start, and the clip's phones are the plan's."""
+    from synthesis.frontend.labels import is_vowel
+    from synthesis.hmm.features import MODEL_RATE
+
+    result = Synthesizer(small_voice).synthesize("Five brave violinists.", {"sad": 1.0})
+    assert result.phones[0].name == "_" and result.phones[1].name != "_"
+    first_vowel = next(p for p in result.phones if is_vowel(p.name))
+    audio = result.audio.astype(float)
+    window = result.sample_rate // 100  # 10 ms
+    energy = np.array([np.sqrt(np.mean(audio[i : i + window] ** 2)) for i in range(0, len(audio) - window, window)])
+    loud = np.nonzero(energy > 0.1 * energy.max())[0]
+    # loud from the first phone (a quiet /f/ may not be) to no later than the first vowel's start
+    assert result.phones[1].start - 0.03 <= loud[0] / 100 <= first_vowel.start + 0.03, (loud[0] / 100, result.phones)
+    assert energy[: int(result.phones[1].start * 100) - 3].max() < 0.02 * energy.max()  # the lead-in is silent
+    assert abs(len(result.audio) / result.sample_rate - result.n_frames / result.fps) < 1 / result.fps
+    frames = [round((p.end - p.start) * MODEL_RATE) for p in result.phones]
+    assert sum(frames) / MODEL_RATE == pytest.approx(result.phones[-1].end)
+
+
+def test_expression_weights_interpolate_f0_linearly(small_voice):
+    """CAT means are linear in lambda and lambda in the weights: on one plan of states, log F0's
+    frame means for happy=0.5 + sad=0.5 are the midpoint of happy's and sad's, and generation
+    without GV (linear in the means, variances fixed) keeps it so."""
+    from synthesis.frontend.analysis import analyse
+    from synthesis.hmm.acoustic import msd_mlpg
+    from synthesis.hmm.generation import expand, expression_lambda, plan_states
+
+    voice = load_voice(small_voice)
+    timer = Synthesizer(voice).timer(np.eye(len(EMOTIONS))[0])  # the voice's front end: festival's phones
+    utterance = analyse("The boat was moored by the old stone bridge.", lead_in=0.2, speak=timer)
+    lambdas = {
+        name: expression_lambda(np.array(w, float), voice.stream.weights_)
+        for name, w in (("happy", [0, 0, 0, 0, 1, 0]), ("sad", [0, 0, 0, 0, 0, 1]), ("mix", [0, 0, 0, 0, 0.5, 0.5]))
+    }
+    asked = np.union1d(voice.stream.asked_questions(), voice.speech.asked_questions())
+    plan = plan_states(voice.duration, voice.inventory, utterance.contexts, None, lambdas["happy"], asked)
+    lf0 = {name: expand(voice.speech.streams["lf0"], plan, lam) for name, lam in lambdas.items()}
+    np.testing.assert_allclose(lf0["mix"][0], 0.5 * (lf0["happy"][0] + lf0["sad"][0]), atol=1e-12)
+    voiced = np.ones(plan.n_frames, bool)
+    generated = {name: msd_mlpg(*lf0[name], voiced) for name in lambdas}
+    np.testing.assert_allclose(generated["mix"], 0.5 * (generated["happy"] + generated["sad"]), atol=1e-9)
+    assert np.mean(generated["happy"]) > np.mean(generated["sad"])  # the actor's happy is higher
 
 
 def test_training_refuses_an_existing_output(small_corpus, small_voice):
@@ -139,16 +237,20 @@ def test_expression_changes_the_trajectory_and_interpolates(small_voice):
     assert np.abs(mix[:n] - mid).mean() < np.abs(mix[:n] - sad[:n]).mean()
 
 
-def test_video_only_is_the_av_clips_picture_unless_model_timing_is_asked(small_voice):
+@pytest.mark.parametrize("engine", ["model", "festival"])
+def test_video_only_is_the_av_clips_picture(small_voice, engine):
     synthesizer = Synthesizer(small_voice)
     text = "Five brave violinists."
-    av = synthesizer.synthesize(text, {"angry": 1.0})
-    video = synthesizer.synthesize(text, {"angry": 1.0}, speech=False)
+    av = synthesizer.synthesize(text, {"angry": 1.0}, engine=engine)
+    video = synthesizer.synthesize(text, {"angry": 1.0}, speech=False, engine=engine)
     np.testing.assert_array_equal(video.params, av.params)
     assert av.audio.any() and not video.audio.any()
-    model = synthesizer.synthesize(text, {"angry": 1.0}, durations="model", speech=False)
+    model = synthesizer.synthesize(text, {"angry": 1.0}, durations="model", speech=False, engine=engine)
     assert model.n_frames > 10 and not model.audio.any()
-    assert model.n_frames != av.n_frames or np.abs(model.params - av.params).max() > 1e-3
+    if engine == "model":  # the voice's own speech is timed by its duration model already
+        np.testing.assert_array_equal(model.params, av.params)
+    else:  # festival's timing is not the duration model's
+        assert model.n_frames != av.n_frames or np.abs(model.params - av.params).max() > 1e-3
 
 
 @pytest.mark.parametrize(
@@ -209,7 +311,9 @@ def test_say_writes_wav(small_voice, tmp_path):
         (["--emotion", "happy=lots"], "'lots' is not a number"),
         (["--modality", "audio"], "writes .wav or .m4a"),
         (["--size", "63"], "--size 63"),
-        (["--timing", "model"], "--timing model with --modality av"),
+        (["--timing", "model", "--speech", "festival"], "--timing model with --speech festival"),
+        (["--speech", "espeak"], "learned festival's phones"),
+        (["--speech", "opera"], "invalid choice: 'opera'"),
     ],
 )
 def test_say_bad_arguments(small_voice, tmp_path, args, fragment):
@@ -273,7 +377,7 @@ def test_festival_speaks_while_the_face_is_rendered(small_voice, tmp_path, monke
 
     text = "Thick fog rolled over the hills before dawn."
     synthesizer = Synthesizer(small_voice)
-    ready = synthesizer.synthesize(text, {"tender": 1.0})
+    ready = synthesizer.synthesize(text, {"tender": 1.0}, engine="festival")
     write_synthesis(ready, tmp_path / "ready.mp4")
     festival._recent.clear()
     release, asked = threading.Event(), threading.Event()
@@ -285,7 +389,7 @@ def test_festival_speaks_while_the_face_is_rendered(small_voice, tmp_path, monke
         return real(*args, **kwargs)
 
     monkeypatch.setattr(actor_speech_module, "actor_speech", held_back)
-    pending = synthesizer.synthesize(text, {"tender": 1.0})
+    pending = synthesizer.synthesize(text, {"tender": 1.0}, engine="festival")
     assert asked.wait(30) and pending.audio_pending
     np.testing.assert_array_equal(pending.params, ready.params)
     frames = list(pending.frames())  # rendering does not wait for the voice
@@ -316,7 +420,7 @@ def test_speech_that_disagrees_with_its_timing_is_refused(small_voice, monkeypat
         return SpeechResult(timed.audio, timed.sample_rate, moved + timed.phones[2:])
 
     monkeypatch.setattr(actor_speech_module, "actor_timing", shifted)
-    result = Synthesizer(small_voice).synthesize("Five brave violinists.", {"happy": 1.0})
+    result = Synthesizer(small_voice).synthesize("Five brave violinists.", {"happy": 1.0}, engine="festival")
     with pytest.raises(RuntimeError, match="lips and audio would disagree"):
         _ = result.audio
 
@@ -339,7 +443,9 @@ def test_bilabials_close_the_lips_in_the_rendered_frames(small_voice):
     At the middle of every /b p m/ the inner lips meet; at the stressed vowels they are apart."""
     from synthesis.face_measures import BILABIALS, FaceMeasures, detect_clip, phone_frames
 
-    result = Synthesizer(small_voice).synthesize("Bob bought a map of Bombay.", {"neutral": 1.0}, speech=False)
+    result = Synthesizer(small_voice).synthesize(
+        "Bob bought a map of Bombay.", {"neutral": 1.0}, speech=False, engine="festival"
+    )
     points = detect_clip(result.frames())
     assert not np.isnan(points).any()  # a face in every frame
     gap = FaceMeasures.from_points(points).lip_gap  # pixels at 160 x 160
@@ -349,3 +455,41 @@ def test_bilabials_close_the_lips_in_the_rendered_frames(small_voice):
     assert len(closed) >= 6 and len(opened) >= 4
     assert np.median(closed) < 1.0, closed
     assert np.median(opened) > 2.5 * max(np.median(closed), 0.4), (closed, opened)
+
+
+@pytest.mark.slow
+def test_training_names_unusable_audio_and_resamples_other_rates(small_corpus, small_voice, tmp_path):
+    """A silent clip and a clipped one are left out of the speech streams by name; a clip at
+    16 kHz is resampled and used; training goes on; a corpus with no usable audio stops clearly."""
+    import shutil
+
+    from scipy.signal import resample_poly
+
+    from synthesis.media import write_wav
+
+    corpus = tmp_path / "corpus"
+    shutil.copytree(small_corpus[0], corpus)
+    index = json.loads((corpus / "corpus.json").read_text())
+    train = [c for c in index["clips"] if c["kind"] == "speech" and c["split"] == "train"]
+    silent, clipped, other_rate = train[0], train[1], train[2]
+    audio, rate = read_wav(corpus / silent["audio"])
+    write_wav(corpus / silent["audio"], np.zeros_like(audio), rate)
+    audio, rate = read_wav(corpus / clipped["audio"])
+    write_wav(corpus / clipped["audio"], np.clip(audio.astype(np.int32) * 40, -32768, 32767).astype(np.int16), rate)
+    audio, rate = read_wav(corpus / other_rate["audio"])
+    write_wav(corpus / other_rate["audio"], resample_poly(audio.astype(float), 320, 441).astype(np.int16), 16000)
+    result = run("train", corpus, "--aam", small_voice / "aam.npz", "-o", tmp_path / "voice")
+    assert result.returncode == 0, result.stderr[-2000:]
+    assert f"clip {silent['id']}: its audio is silent" in result.stdout
+    assert f"clip {clipped['id']}: its audio is clipped" in result.stdout
+    info = load_voice(tmp_path / "voice").info
+    assert info["speech_sentences"] == len(train) - 2 and len(info["speech_notes"]) == 2, info["speech_notes"]
+    for clip in train:
+        audio, rate = read_wav(corpus / clip["audio"])
+        write_wav(corpus / clip["audio"], np.zeros_like(audio), rate)
+    assert_usage_error(
+        run("train", corpus, "--aam", small_voice / "aam.npz", "-o", tmp_path / "none"), "--streams video"
+    )
+    assert not (tmp_path / "none").exists()
+    video = run("train", corpus, "--aam", small_voice / "aam.npz", "-o", tmp_path / "video", "--streams", "video")
+    assert video.returncode == 0 and load_voice(tmp_path / "video").speech is None
