@@ -77,3 +77,60 @@ def speech_statistics(f0: np.ndarray) -> dict[str, float]:
     voiced = np.asarray(f0, float)[np.asarray(f0) > 0]
     semitones = 12 * np.log2(voiced / 100.0)
     return {"f0_mean_hz": float(np.exp(np.mean(np.log(voiced)))), "f0_range_st": float(np.std(semitones))}
+
+
+def measured(audio: np.ndarray, rate: int) -> tuple[np.ndarray, np.ndarray]:
+    """What the measures compare, from a waveform: F0 in Hz (T,) and mel-cepstra (T, MCD_ORDER + 1)
+    at 5 ms frames, by WORLD's DIO/StoneMask and CheapTrick on the signal as heard."""
+    import pyworld
+
+    from synthesis.acoustics.world import F0_FLOOR, SAMPLE_RATE, resample, to_float, track_f0
+
+    x = np.ascontiguousarray(resample(to_float(audio), rate))
+    f0, times = track_f0(x)
+    envelope = pyworld.cheaptrick(x, f0, times, SAMPLE_RATE, f0_floor=F0_FLOOR)
+    return f0, mel_cepstrum(envelope)
+
+
+def compare(reference: tuple[np.ndarray, np.ndarray], test: tuple[np.ndarray, np.ndarray], path=None) -> dict:
+    """MCD (dB), F0 RMSE (cents) and V/UV error (%) of ``test`` against ``reference``.
+
+    Parameters
+    ----------
+    reference, test : (f0 (T,), mel-cepstra (T, order + 1)) as :func:`measured` gives
+    path : ndarray of shape (n, 2) of int, optional
+        Frame pairs (reference, test) to compare (a DTW path); default frame by frame over the
+        shorter length.
+    """
+    (f0_a, mc_a), (f0_b, mc_b) = reference, test
+    if path is None:
+        n = min(len(f0_a), len(f0_b))
+        path = np.stack([np.arange(n), np.arange(n)], axis=1)
+    a, b = path[:, 0], path[:, 1]
+    return {
+        "mcd_db": mel_cepstral_distortion(mc_a[a], mc_b[b]),
+        "f0_rmse_cents": f0_rmse_cents(f0_a[a], f0_b[b]),
+        "vuv_error_pct": voicing_error(f0_a[a], f0_b[b]),
+    }
+
+
+def dtw_path(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """The least-cost monotone alignment of two feature sequences (Euclidean frame distance, steps
+    (1,0), (0,1), (1,1)): ndarray (n, 2) of frame pairs from (0, 0) to the two ends."""
+    cost = np.sqrt(((a[:, None, :] - b[None, :, :]) ** 2).sum(-1))
+    n, m = cost.shape
+    total = np.full((n + 1, m + 1), np.inf)
+    total[0, 0] = 0.0
+    for i in range(1, n + 1):
+        row = total[i]
+        previous = total[i - 1]
+        diagonal_or_up = np.minimum(previous[:-1], previous[1:]) + cost[i - 1]
+        # left moves within the row are sequential: a running minimum along it
+        for j in range(1, m + 1):
+            row[j] = min(diagonal_or_up[j - 1], row[j - 1] + cost[i - 1, j - 1])
+    i, j, path = n, m, []
+    while i > 0 and j > 0:
+        path.append((i - 1, j - 1))
+        step = np.argmin([total[i - 1, j - 1], total[i - 1, j], total[i, j - 1]])
+        i, j = (i - 1, j - 1) if step == 0 else (i - 1, j) if step == 1 else (i, j - 1)
+    return np.array(path[::-1])

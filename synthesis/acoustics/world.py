@@ -27,6 +27,11 @@ MCEP_ORDER = 40
 BAND_EDGES = (0.0, 1000.0, 2000.0, 4000.0, 6000.0, SAMPLE_RATE / 2)
 F0_FLOOR, F0_CEILING = 60.0, 500.0  # Hz: low men to high children
 APERIODICITY_FLOOR_DB = -60.0
+# DIO halves the F0 now and then (at voicing edges, in low creaky stretches): on the default actor's
+# speech 2.5% of voiced frames lie at 0.35-0.47 of their utterance's median and almost none between
+# 0.6 and 0.65, nor above 1.5. Frames outside these bounds of the median are taken as unvoiced, so
+# that no state learns a subharmonic as its pitch.
+PLAUSIBLE_F0 = (0.6, 1.8)
 
 
 @dataclass
@@ -113,7 +118,17 @@ def track_f0(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     import pyworld
 
     f0, times = pyworld.dio(x, SAMPLE_RATE, f0_floor=F0_FLOOR, f0_ceil=F0_CEILING, frame_period=FRAME_PERIOD_MS)
-    return pyworld.stonemask(x, f0, times, SAMPLE_RATE), times
+    return without_octave_errors(pyworld.stonemask(x, f0, times, SAMPLE_RATE)), times
+
+
+def without_octave_errors(f0: np.ndarray) -> np.ndarray:
+    """F0 (Hz, 0 unvoiced) with frames outside ``PLAUSIBLE_F0`` times the voiced median unvoiced."""
+    voiced = f0 > 0
+    if not voiced.any():
+        return f0
+    median = np.median(f0[voiced])
+    low, high = PLAUSIBLE_F0
+    return np.where(voiced & (f0 >= low * median) & (f0 <= high * median), f0, 0.0)
 
 
 def band_aperiodicity(aperiodicity: np.ndarray) -> np.ndarray:

@@ -7,6 +7,7 @@ from pathlib import Path
 
 from synthesis.aam.model import KINDS
 from synthesis.commands.build_aam import MAX_MODES, check_settings, fit_buildable
+from synthesis.commands.train import add_streams_argument, print_speech_notes
 
 ARGUMENT_FLAGS = {"n_frames": "--train-frames", "mdl_factor": "--mdl"}
 
@@ -29,6 +30,7 @@ def add_parser(subparsers, name: str) -> None:
     )
     parser.add_argument("--mdl", type=float, default=2.0, help="MDL factor of the tree growing (default 2)")
     parser.add_argument("--realign", type=int, default=0, help="Viterbi re-alignment rounds (default 0)")
+    add_streams_argument(parser)
     parser.set_defaults(run=run)
 
 
@@ -52,8 +54,17 @@ def run(args: argparse.Namespace) -> int:
     aam = fit_buildable(data, args.kind, args.modes, str(args.corpus))
     print(f"AAM {aam.kind}: {aam.n_modes} modes ({', '.join(aam.mode_names_)}) from {len(data.frames)} frames")
     with CountBar("training", "step") as bar:
-        voice = train_voice(args.corpus, aam, args.output, realign=args.realign, mdl_factor=args.mdl, progress=bar)
+        voice = train_voice(
+            args.corpus,
+            aam,
+            args.output,
+            realign=args.realign,
+            mdl_factor=args.mdl,
+            streams=args.streams,
+            progress=bar,
+        )
     info = voice.info
+    print_speech_notes(info)
     print(
         f"wrote {args.output}: {info['sentences']} sentences, {info['phones']} phones, {info['leaves']} leaves; "
         f'try: python -m synthesis say "Hello." --voice {args.output} -o hello.mp4'

@@ -35,6 +35,12 @@ def add_parser(subparsers, name: str) -> None:
         default=2.0,
         help="MDL factor of the tree-growing criterion (default 2; larger gives smaller trees)",
     )
+    add_streams_argument(parser)
+    parser.set_defaults(run=run)
+
+
+def add_streams_argument(parser) -> None:
+    """``--streams av|video``, shared with build-voice."""
     parser.add_argument(
         "--streams",
         choices=("av", "video"),
@@ -42,7 +48,12 @@ def add_parser(subparsers, name: str) -> None:
         help="av: the face and the speech (default); video: the face alone, which then speaks with "
         "festival or espeak-ng",
     )
-    parser.set_defaults(run=run)
+
+
+def print_speech_notes(info: dict) -> None:
+    """One line per clip whose audio was left out of the speech streams."""
+    for note in info.get("speech_notes", []):
+        print(f"note: {note}")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -61,8 +72,7 @@ def run(args: argparse.Namespace) -> int:
             progress=bar,
         )
     info = voice.info
-    for note in info.get("speech_notes", []):
-        print(f"note: {note}")
+    print_speech_notes(info)
     print(
         f"wrote {args.output}: {info['sentences']} sentences, {info['phones']} phones, {info['leaves']} leaves, "
         f"{info['seconds']:.0f} s"

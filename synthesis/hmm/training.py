@@ -293,7 +293,7 @@ def align_states(
             for name in ALIGNMENT_STREAMS:
                 observations = {clip: obs[name] for clip, obs in data.speech.items()}
                 segments = stream_segments(data, boundaries, observations)
-                stream = CATStream(N_STATES, len(EMOTIONS), SPEECH_MDL_FACTOR, SPEECH_MIN_OCCUPANCY)
+                stream = CATStream(N_STATES, len(EMOTIONS), SPEECH_MDL_FACTOR, SPEECH_MIN_OCCUPANCY, shared_bias=True)
                 models.append((stream.fit(segments, progress), observations))
         else:
             segments = stream_segments(data, boundaries, data.observations)
@@ -341,7 +341,8 @@ def train_speech(
         per_clip = {clip: obs[name] for clip, obs in data.speech.items()}
         counted = data.voiced if name == "lf0" else None
         segments = stream_segments(data, boundaries, per_clip, counted)
-        streams[name] = CATStream(N_STATES, len(EMOTIONS), mdl_factor, min_occupancy).fit(segments, progress)
+        stream = CATStream(N_STATES, len(EMOTIONS), mdl_factor, min_occupancy, shared_bias=True)
+        streams[name] = stream.fit(segments, progress)
     model = SpeechModel(streams)
     speech = _speech_frames(data)
     for name in GV_STREAMS:

@@ -112,3 +112,31 @@ def test_distortion_and_pitch_measures_on_known_differences():
     assert f0_rmse_cents(f0, other) == pytest.approx(np.sqrt((1200**2 + 0) / 2))
     assert voicing_error(f0, other) == pytest.approx(40.0)
     assert np.isnan(f0_rmse_cents(np.zeros(3), np.zeros(3)))
+
+
+def test_dtw_finds_a_known_warp():
+    from synthesis.acoustics.measures import dtw_path
+
+    base = np.sin(np.linspace(0, 6, 40))[:, None]
+    stretched = np.repeat(base, 2, axis=0)  # each frame twice
+    path = dtw_path(base, stretched)
+    assert tuple(path[0]) == (0, 0) and tuple(path[-1]) == (39, 79)
+    assert np.all(np.diff(path, axis=0) >= 0)
+    assert np.all(np.abs(base[path[:, 0], 0] - stretched[path[:, 1], 0]) < 1e-12)
+
+
+def test_compare_is_zero_for_the_same_signal_and_names_a_pitch_shift():
+    from synthesis.acoustics.measures import compare, measured
+
+    tone = harmonic(150.0, 0.6)
+    same = compare(measured(tone, RATE), measured(tone, RATE))
+    assert same == {"mcd_db": 0.0, "f0_rmse_cents": 0.0, "vuv_error_pct": 0.0}
+    higher = compare(measured(tone, RATE), measured(harmonic(150.0 * 2 ** (100 / 1200), 0.6), RATE))
+    assert 90 < higher["f0_rmse_cents"] < 110  # a semitone
+
+
+def test_subharmonic_frames_are_taken_as_unvoiced():
+    f0 = np.array([0, 200, 210, 100, 190, 0, 205, 400, 220])
+    cleaned = world.without_octave_errors(f0.astype(float))
+    assert_allclose(cleaned, [0, 200, 210, 0, 190, 0, 205, 0, 220])
+    assert not world.without_octave_errors(np.zeros(4)).any()
