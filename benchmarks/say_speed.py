@@ -34,13 +34,16 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--voice", type=Path, default=ROOT / "var" / "voices" / "default")
     parser.add_argument("--repeats", type=int, default=20)
+    parser.add_argument(
+        "--speech", choices=("model", "festival", "espeak"), help="who speaks (default: the voice's own speech)"
+    )
     args = parser.parse_args()
     start = time.perf_counter()
     from machine import describe, reference_seconds
 
     from synthesis.frontend import festival
     from synthesis.output import write_synthesis
-    from synthesis.voice import Synthesizer
+    from synthesis.voice import Synthesizer, default_engine
 
     synthesizer = Synthesizer(args.voice)
     startup = time.perf_counter() - start
@@ -50,7 +53,7 @@ def main() -> None:
             # A user's sentence is new to festival: nothing of the last run's speech is reused.
             festival._recent.clear()
             t0 = time.perf_counter()
-            result = synthesizer.synthesize(TEXT, {"happy": 1.0})
+            result = synthesizer.synthesize(TEXT, {"happy": 1.0}, engine=args.speech)
             t1 = time.perf_counter()
             write_synthesis(result, Path(scratch) / f"out{i}.mp4", "av")
             t2 = time.perf_counter()
@@ -61,7 +64,8 @@ def main() -> None:
     best, median = min(times), sorted(times)[len(times) // 2]
     generate, render = stages[times.index(best)]
     print(
-        f"date: {datetime.date.today()}  machine: {describe()}  voice: {args.voice} ({synthesizer.voice.aam.kind} AAM)"
+        f"date: {datetime.date.today()}  machine: {describe()}  voice: {args.voice} ({synthesizer.voice.aam.kind} AAM, "
+        f"speech by {args.speech or default_engine(synthesizer.voice)})"
     )
     print(f"start-up (imports + loading the voice): {startup:.2f} s; reference workload {reference_seconds():.3f} s")
     print(f"sentence: {seconds:.1f} s, {result.n_frames} frames at 256x256, {result.fps:g} fps")

@@ -409,26 +409,23 @@ class Synthesizer:
     def _with_model_speech(
         self, params, plan, spoken_phones, lam, gv: bool, speech: bool, fps: float, size: int
     ) -> Synthesis:
-        """The clip whose audio the voice's acoustic streams generate on the face's own plan."""
-        from synthesis.acoustics.world import SAMPLE_RATE, synthesise
+        """The clip whose audio the voice's acoustic streams generate on the face's own plan: in the
+        background, while the frames are rendered (WORLD's synthesis, most of the speech's time,
+        runs outside the interpreter's lock)."""
+        from synthesis.acoustics.world import SAMPLE_RATE
         from synthesis.frontend.labels import TimedPhone
-        from synthesis.hmm.acoustic import generate_speech
-        from synthesis.hmm.generation import expand
 
-        voice = self.voice
         edges = np.concatenate([[0], np.cumsum(plan.phone_frames)]) / MODEL_RATE
         phones = [
             TimedPhone(phone.name, float(edges[i]), float(edges[i + 1]), phone.word)
             for i, phone in enumerate(spoken_phones)
         ]
         total = int(round(len(params) / fps * SAMPLE_RATE))
-        audio = np.zeros(total, np.int16)
         if speech:
-            state_means = {name: expand(stream, plan, lam) for name, stream in voice.speech.streams.items()}
-            features = generate_speech(voice.speech, state_means, lam, plan.speech(), gv)
-            wave = synthesise(features)
-            audio[: min(total, len(wave))] = wave[:total]
-        return Synthesis(params, audio, SAMPLE_RATE, fps, phones, size, voice.aam)
+            audio = _background().submit(_model_speech, self.voice.speech, plan, lam, gv, total)
+        else:
+            audio = np.zeros(total, np.int16)
+        return Synthesis(params, audio, SAMPLE_RATE, fps, phones, size, self.voice.aam)
 
 
 _pool: tuple[int, ThreadPoolExecutor] | None = None
@@ -441,6 +438,19 @@ def _background() -> ThreadPoolExecutor:
     if _pool is None or _pool[0] != os.getpid():
         _pool = (os.getpid(), ThreadPoolExecutor(max_workers=1, thread_name_prefix="vtts-speech"))
     return _pool[1]
+
+
+def _model_speech(model: SpeechModel, plan, lam: np.ndarray, gv: bool, total: int) -> np.ndarray:
+    """``total`` samples of the voice's own speech on ``plan``: int16 at the vocoder's rate."""
+    from synthesis.acoustics.world import synthesise
+    from synthesis.hmm.acoustic import generate_speech
+    from synthesis.hmm.generation import expand
+
+    state_means = {name: expand(stream, plan, lam) for name, stream in model.streams.items()}
+    wave = synthesise(generate_speech(model, state_means, lam, plan.speech(), gv))
+    audio = np.zeros(total, np.int16)
+    audio[: min(total, len(wave))] = wave[:total]
+    return audio
 
 
 def _clip_audio(spoken, total: int, phones: list) -> np.ndarray:

@@ -84,11 +84,11 @@ def measured(audio: np.ndarray, rate: int) -> tuple[np.ndarray, np.ndarray]:
     at 5 ms frames, by WORLD's DIO/StoneMask and CheapTrick on the signal as heard."""
     import pyworld
 
-    from synthesis.acoustics.world import F0_FLOOR, SAMPLE_RATE, resample, to_float, track_f0
+    from synthesis.acoustics.world import ENVELOPE_F0_FLOOR, SAMPLE_RATE, resample, to_float, track_f0
 
     x = np.ascontiguousarray(resample(to_float(audio), rate))
     f0, times = track_f0(x)
-    envelope = pyworld.cheaptrick(x, f0, times, SAMPLE_RATE, f0_floor=F0_FLOOR)
+    envelope = pyworld.cheaptrick(x, f0, times, SAMPLE_RATE, f0_floor=ENVELOPE_F0_FLOOR)
     return f0, mel_cepstrum(envelope)
 
 

@@ -15,6 +15,7 @@ as pitch; where both call a frame voiced they agree to a few cents, and DIO is s
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
@@ -26,6 +27,10 @@ MCEP_ORDER = 40
 # Band edges in Hz for the aperiodicity: 0-1, 1-2, 2-4, 4-6 and 6 kHz to Nyquist.
 BAND_EDGES = (0.0, 1000.0, 2000.0, 4000.0, 6000.0, SAMPLE_RATE / 2)
 F0_FLOOR, F0_CEILING = 60.0, 500.0  # Hz: low men to high children
+# CheapTrick's floor sets its FFT: 71 Hz (WORLD's default) gives 1024 points at 22.05 kHz, 60 Hz
+# 2048, and synthesis costs in proportion (0.17 against 0.44 s for 11.5 s of speech); the envelope
+# of a voice below 71 Hz is smoothed a little more, nothing else changes.
+ENVELOPE_F0_FLOOR = 71.0
 APERIODICITY_FLOOR_DB = -60.0
 # DIO halves the F0 now and then (at voicing edges, in low creaky stretches): on the default actor's
 # speech 2.5% of voiced frames lie at 0.35-0.47 of their utterance's median and almost none between
@@ -89,7 +94,7 @@ def resample(audio: np.ndarray, rate: int, target: int = SAMPLE_RATE) -> np.ndar
 def fft_size(rate: int = SAMPLE_RATE) -> int:
     import pyworld
 
-    return pyworld.get_cheaptrick_fft_size(rate, F0_FLOOR)
+    return pyworld.get_cheaptrick_fft_size(rate, ENVELOPE_F0_FLOOR)
 
 
 def analyse(audio: np.ndarray, rate: int) -> AcousticFeatures:
@@ -105,7 +110,7 @@ def analyse(audio: np.ndarray, rate: int) -> AcousticFeatures:
 
     x = np.ascontiguousarray(resample(to_float(audio), rate))
     f0, times = track_f0(x)
-    envelope = pyworld.cheaptrick(x, f0, times, SAMPLE_RATE, f0_floor=F0_FLOOR)
+    envelope = pyworld.cheaptrick(x, f0, times, SAMPLE_RATE, f0_floor=ENVELOPE_F0_FLOOR)
     aperiodicity = pyworld.d4c(x, f0, times, SAMPLE_RATE, fft_size=fft_size())
     voiced = f0 > 0
     mcep = pyworld.code_spectral_envelope(envelope, SAMPLE_RATE, MCEP_ORDER)
@@ -142,10 +147,17 @@ def band_aperiodicity(aperiodicity: np.ndarray) -> np.ndarray:
 def decode_aperiodicity(bap: np.ndarray, bins: int) -> np.ndarray:
     """Band aperiodicities in dB (T, n_bands) as a full aperiodicity (T, bins), interpolated
     linearly in dB between the bands' centres and held beyond them."""
+    db = np.minimum(bap, 0.0) @ _interpolation(bins).T
+    return 10 ** (np.maximum(db, APERIODICITY_FLOOR_DB) / 20)
+
+
+@lru_cache(maxsize=4)
+def _interpolation(bins: int) -> np.ndarray:
+    """The linear interpolation from the bands' centres to ``bins`` frequencies as a matrix
+    (bins, n_bands): row f holds the two weights of the centres either side of f."""
     centres = (np.asarray(BAND_EDGES[:-1]) + np.asarray(BAND_EDGES[1:])) / 2
     freqs = np.linspace(0, SAMPLE_RATE / 2, bins)
-    db = np.stack([np.interp(freqs, centres, row) for row in np.minimum(bap, 0.0)])
-    return 10 ** (np.maximum(db, APERIODICITY_FLOOR_DB) / 20)
+    return np.stack([np.interp(freqs, centres, np.eye(len(centres))[b]) for b in range(len(centres))], axis=1)
 
 
 def synthesise(features: AcousticFeatures) -> np.ndarray:
