@@ -45,6 +45,13 @@ def main() -> None:
     parser.add_argument("--per-emotion", type=int, default=10, help="unseen sentences per emotion (default 10)")
     parser.add_argument("--seed", type=int, default=11, help="the new recordings' head motion and blinks")
     parser.add_argument("--json", type=Path, default=ROOT / "var" / "bench" / "voice_quality.json")
+    parser.add_argument(
+        "--timing",
+        choices=("festival", "model"),
+        default="festival",
+        help="the synthesized clips' phone timing: festival's, as the recordings' (default; the figures in "
+        "docs/synthesis.md), or the voice's duration model, as its own speech is timed",
+    )
     args = parser.parse_args()
 
     import numpy as np
@@ -110,7 +117,15 @@ def main() -> None:
         entry = {"text": text, "emotion": emotion, "systems": {}}
         sources = {"recorded": (recorded, script.phones, script.n_frames)}
         for system, gv in (("gv", True), ("no-gv", False)):
-            result = synthesizer.synthesize(text, {emotion: 1.0}, speech=False, gv=gv, fps=corpus.fps, size=size)
+            result = synthesizer.synthesize(
+                text,
+                {emotion: 1.0},
+                speech=False,
+                gv=gv,
+                engine="festival" if args.timing == "festival" else "model",
+                fps=corpus.fps,
+                size=size,
+            )
             sources[system] = (result.frames(), result.phones, result.n_frames)
         for system, (frames, phones, n_frames) in sources.items():
             points = detect_clip(frames, detector)
@@ -128,6 +143,7 @@ def main() -> None:
         "date": str(datetime.date.today()),
         "machine": describe(),
         "voice": str(args.voice),
+        "timing": args.timing,
         "clips": len(clips),
         "size": size,
         "missed_frames": {},

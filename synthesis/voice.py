@@ -51,11 +51,6 @@ class Voice:
     gv: GlobalVariance | None = None  # of the AAM stream; None for a voice from before version 2
     speech: SpeechModel | None = None  # the acoustic streams; None for a video-only voice
 
-    @property
-    def version(self) -> int:
-        """The oldest format version that holds everything this voice has."""
-        return int(self.info.get("_loaded_version", VOICE_VERSION))
-
 
 def _stream_arrays(stream: CATStream, prefix: str) -> tuple[dict, dict]:
     arrays = {f"{prefix}_weights": stream.weights_}
@@ -115,7 +110,7 @@ def save_voice(voice: Voice, directory: Path) -> None:
             "duration": duration_meta,
             "gv": voice.gv is not None,
             "speech": speech_meta,
-            "info": {k: v for k, v in voice.info.items() if not k.startswith("_")},
+            "info": voice.info,
         }
         (temporary / "voice.json").write_text(json.dumps(meta, indent=1) + "\n")
 
@@ -190,7 +185,6 @@ def load_voice(directory: Path) -> Voice:
     ):
         raise ModelFileError(f"{directory / 'cat.npz'}: its global-variance model does not fit the voice: retrain it")
     info = dict(meta.get("info") or {})
-    info["_loaded_version"] = meta["version"]
     return Voice(aam, stream, duration, tuple(meta["inventory"]), float(meta["fps"]), info, gv, speech)
 
 
@@ -327,11 +321,15 @@ class Synthesizer:
         Parameters
         ----------
         weights : dict of emotion name to weight, or ndarray of shape (6,)
-        durations : {"audio", "model"}
+        durations : {"audio", "model", "front-end"}
             Phone durations from the speech (the voice's duration model for its own speech, festival's
-            or espeak-ng's for theirs; lips and audio agree), or from the voice's duration model
+            or espeak-ng's for theirs; lips and audio agree); from the voice's duration model
             whatever speaks (asked for explicitly: video timed this way with an engine's speech is
-            not the AV clip's picture).
+            not the AV clip's picture); or from the front end's timing whoever speaks (festival's or
+            espeak-ng's phone times, the timing the default actor's recordings have, so that the
+            voice's own speech of a corpus sentence lasts as long as its recording: the study
+            stimuli's timing, ``evalsite.studies.jobs``). Face and speech share the phones' and
+            states' durations in every case.
         speech : bool
             Whether the clip has sound. ``False`` keeps the speech's timing (with
             ``durations="audio"``) but leaves the audio silent, so a video-only stimulus is frame for
@@ -354,8 +352,8 @@ class Synthesizer:
         )
 
         vector = expression_vector(weights)
-        if durations not in ("audio", "model"):
-            raise UsageError(f"durations={durations!r} must be 'audio' or 'model'")
+        if durations not in ("audio", "model", "front-end"):
+            raise UsageError(f"durations={durations!r} must be 'audio', 'model' or 'front-end'")
         voice = self.voice
         engine = check_engine(voice, engine)
         check_trained(voice, vector)
@@ -368,9 +366,9 @@ class Synthesizer:
         # only the phones and their contexts.
         utterance = analyse(text, prosody, lead_in=LEAD_IN, speak=timer or speaker)
         spoken = None
-        if speaker is not None and timer is not None and durations == "audio" and speech:
+        if speaker is not None and timer is not None and durations != "model" and speech:
             spoken = _background().submit(analyse, text, prosody, lead_in=LEAD_IN, speak=speaker)
-        by_model = engine == "model" or durations == "model"
+        by_model = durations == "model" or (engine == "model" and durations == "audio")
         frames = None if by_model else phone_frames_from_times(utterance.phones, utterance.duration)
         asked = voice.stream.asked_questions()
         if engine == "model":
@@ -402,7 +400,7 @@ class Synthesizer:
             # Queued behind the speech on the same worker, so it only waits for a finished future.
             audio = _background().submit(lambda: _clip_audio(spoken.result(), total, utterance.phones))
         else:
-            audible = durations == "audio" and speech
+            audible = durations != "model" and speech
             audio = _clip_audio(utterance if audible else None, total, utterance.phones)
         return Synthesis(params, audio, utterance.sample_rate, fps, utterance.phones, size, voice.aam)
 

@@ -116,7 +116,9 @@ def stimuli_synthesize(
     ]
     if not missing:
         return []
-    result = synthesizer.synthesize(sentence.text, {emotion: 1.0}, size=size)
+    # The front end's timing is the recordings' (the default actor's corpus was spoken with it), so
+    # every system's clip of a sentence lasts as long as its recording: none is told by its length.
+    result = synthesizer.synthesize(sentence.text, {emotion: 1.0}, durations="front-end", size=size)
     made = []
     for modality in missing:
         path = Path(scratch) / f"clip{SUFFIX[modality]}"
@@ -234,7 +236,7 @@ def broken_stimuli_create(
     with tempfile.TemporaryDirectory() as scratch:
         for sentence in sentences:
             for emotion in emotions:
-                result = broken(synthesizer.synthesize(sentence.text, {emotion: 1.0}, size=size))
+                result = broken(synthesizer.synthesize(sentence.text, {emotion: 1.0}, durations="front-end", size=size))
                 for modality in modalities:
                     path = Path(scratch) / f"broken{SUFFIX[modality]}"
                     write_synthesis(result, path, modality)

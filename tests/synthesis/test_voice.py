@@ -34,6 +34,22 @@ def test_a_voice_speaks_with_the_voice_its_corpus_was_recorded_with(small_corpus
     np.testing.assert_array_equal(result.audio, recorded)
 
 
+def test_the_voices_own_speech_can_take_the_recordings_timing(small_corpus, small_voice):
+    """Study stimuli of a corpus sentence last as long as its recording, whoever speaks: the front
+    end's timing is the one the corpus was recorded with."""
+    root, corpus = small_corpus
+    clip = next(c for c in corpus["clips"] if c["kind"] == "speech" and c["emotion"] == "angry")
+    synthesizer = Synthesizer(small_voice)
+    timed = synthesizer.synthesize(clip["text"], {"angry": 1.0}, durations="front-end")
+    recorded, rate = read_wav(root / clip["audio"])
+    assert timed.n_frames == clip["frames"] and abs(len(timed.audio) - len(recorded)) < rate / 25
+    assert timed.audio.any() and not np.array_equal(timed.audio[: len(recorded)], recorded[: len(timed.audio)])
+    own = synthesizer.synthesize(clip["text"], {"angry": 1.0})  # the duration model's timing
+    assert own.n_frames != timed.n_frames or np.abs(own.params - timed.params).max() > 1e-3
+    with pytest.raises(UsageError, match="'front-end'"):
+        synthesizer.synthesize(clip["text"], {"angry": 1.0}, durations="festival")
+
+
 def test_damaged_voices_are_refused(small_voice, tmp_path):
     broken = tmp_path / "broken"
     broken.mkdir()
