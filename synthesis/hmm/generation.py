@@ -120,14 +120,13 @@ def plan_states(
 def expand(stream: CATStream, plan: StatePlan, lam: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """A stream's Gaussians frame by frame along the plan: means and variances, (T, dims) each."""
     predicted = [stream.predict(plan.answers, s, lam) for s in range(stream.n_states)]
-    # Frames in order: phone by phone, state by state within each phone.
-    phone_index = np.repeat(np.arange(len(plan.phone_frames)), stream.n_states)
-    state_index = np.tile(np.arange(stream.n_states), len(plan.phone_frames))
-    counts = plan.state_frames.ravel()
-    means = np.stack([predicted[s][0] for s in range(stream.n_states)], axis=1)  # (P, S, dims)
-    variances = np.stack([predicted[s][1] for s in range(stream.n_states)], axis=1)
-    rows = np.repeat(np.arange(len(counts)), counts)
-    return means[phone_index[rows], state_index[rows]], variances[phone_index[rows], state_index[rows]]
+    means = np.stack([m for m, _ in predicted], axis=1)  # (P, S, dims)
+    variances = np.stack([v for _, v in predicted], axis=1)
+    # Frames in order: phone by phone, state by state within each phone; each (phone, state) row
+    # repeated for its frames.
+    rows = np.repeat(np.arange(plan.state_frames.size), plan.state_frames.ravel())
+    dims = means.shape[2]
+    return means.reshape(-1, dims)[rows], variances.reshape(-1, dims)[rows]
 
 
 def generate_trajectory(

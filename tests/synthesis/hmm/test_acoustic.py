@@ -74,3 +74,26 @@ def test_unusable_audio_is_named():
     assert "clipped" in audio_problem(np.clip(good.astype(np.int32) * 20, -32768, 32767).astype(np.int16), rate, 1.0)
     assert "labels end at 1.50 s" in audio_problem(good, rate, 1.5)
     assert "empty" in audio_problem(np.zeros(0, np.int16), rate, 0.0)
+
+
+def test_log_f0s_gv_scales_the_contour_and_raises_no_run_on_its_own():
+    """GV on log F0 widens the MLPG contour about its mean to the target variance: every frame
+    moves by the same factor, so a short run between unvoiced gaps gets no spike of its own."""
+    from synthesis.hmm.gv import GlobalVariance, global_variance
+
+    rng = np.random.default_rng(3)
+    frames = 60
+    means = np.zeros((frames, 3))
+    means[:, 0] = 5.2 + 0.05 * np.sin(np.arange(frames) / 4) + 0.01 * rng.standard_normal(frames)
+    variances = np.full((frames, 3), 0.01)
+    voiced = np.ones(frames, bool)
+    voiced[40:55] = False  # a 5-frame run at the end, cut off from the rest
+    target = 0.1**2  # far wider than MLPG's
+    model = GlobalVariance(np.log([[target]]), np.array([0.1]))
+    lam = np.ones(1)
+    plain = msd_mlpg(means, variances, voiced)
+    widened = msd_mlpg(means, variances, voiced, model, lam)
+    centre = plain[voiced].mean()
+    factor = (widened[voiced] - centre) / (plain[voiced] - centre)
+    assert_allclose(factor, factor[0], rtol=1e-6)  # one factor for every frame
+    assert_allclose(global_variance(widened[voiced][:, None])[0], target, rtol=1e-6)
