@@ -4,7 +4,7 @@ turns text and expression weights into video with speech.
 A voice is a directory: ``voice.json`` (format, version, inventory, training facts), ``aam.npz``
 (the face model) and ``cat.npz`` (trees, cluster means, variances, weights, from version 2 the
 global-variance model, and from version 3 the acoustic streams of speech with theirs). No pickle
-anywhere. docs/voice-format.md describes the files.
+anywhere. docs/synthesis.md (Voices) describes the files.
 """
 
 from __future__ import annotations
