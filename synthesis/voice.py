@@ -575,15 +575,15 @@ def train_voice(
         raise UsageError(f"the AAM's points do not match the corpus's ({', '.join(missing) or 'point count'})")
     start = time.perf_counter()
     sentences = corpus.clips("speech", "train")
-    if streams == "av":
-        speech_problems(corpus, sentences)  # a corpus without usable audio is refused before the work starts
+    # A corpus without usable audio is refused before the work starts.
+    problems = speech_problems(corpus, sentences) if streams == "av" else {}
     tick = None
     if progress is not None:
         speech_rounds = len(STREAMS) if streams == "av" else 0
         rounds = alignment_rounds(realign, streams == "av") + 1 + speech_rounds
         progress.start(len(sentences) + N_STATES * rounds)
         tick = progress.tick
-    data = prepare(corpus, aam, tick, speech=streams == "av")
+    data = prepare(corpus, aam, tick, speech=streams == "av", problems=problems)
     boundaries = align_states(data, realign, mdl_factor=mdl_factor, progress=tick)
     stream, duration, _ = train_streams(data, mdl_factor=mdl_factor, progress=tick, boundaries=boundaries)
     gv = fit_global_variance(stream, data)

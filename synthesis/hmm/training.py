@@ -61,7 +61,12 @@ def clip_phones(corpus: Corpus, clip: dict) -> list[TimedPhone]:
 
 
 def prepare(
-    corpus: Corpus, aam: AAM, progress: Callable[[int], None] | None = None, *, speech: bool = False
+    corpus: Corpus,
+    aam: AAM,
+    progress: Callable[[int], None] | None = None,
+    *,
+    speech: bool = False,
+    problems: dict[str, str] | None = None,
 ) -> TrainingData:
     """Encode every training sentence with the AAM and cut it into phone occurrences; with
     ``speech``, analyse its audio with WORLD too (``audio_problem`` names the clips left out)."""
@@ -70,7 +75,8 @@ def prepare(
         raise UsageError(f"{corpus.root} has no training sentences")
     observations, phones, all_contexts = {}, [], []
     speech_observations_of, voiced = {}, {}
-    problems = speech_problems(corpus, clips) if speech else {}
+    if problems is None:  # the caller may have checked the audio already (train_voice does, before its progress)
+        problems = speech_problems(corpus, clips) if speech else {}
     notes = [
         f"clip {clip_id}: {problem}; its audio is left out of the speech streams"
         for clip_id, problem in problems.items()
