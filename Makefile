@@ -64,13 +64,12 @@ serve: $(VENV)/.lock-runtime
 	BIN=$(BIN) scripts/serve-with-worker --bind $(HOST):$(PORT) --workers $${WEB_CONCURRENCY:-3} \
 	  --worker-class gthread --threads 2 --worker-connections $${WORKER_CONNECTIONS:-100} --access-logfile -
 
-# The whole suite (the slowest 20 tests listed at the end), then the database tests on PostgreSQL.
+# The whole suite on SQLite and, side by side with it, the site's database tests on PostgreSQL
+# (scripts/run-tests); each lists its slowest 20 tests at the end.
 test: $(VENV)/.lock-test
 	@bash scripts/ensure-festival
 	@bash scripts/ensure-chromium
-	@$(BIN)/python -m pytest --durations=20 $(PYTEST_ARGS); status=$$?; \
-	  if [ $$status -eq 5 ]; then echo "make test: pytest collected no tests"; fi; exit $$status
-	@$(MAKE) --no-print-directory test-postgres
+	@bash scripts/run-tests $(BIN)/python $(PYTEST_ARGS)
 
 # The inner loop: everything but the tests marked slow (whole pipelines, corpora, servers) and the
 # browser tests, on SQLite; under 3 minutes on the 2-core machine. `make test` stays the full check.
