@@ -72,10 +72,11 @@ test: $(VENV)/.lock-test
 	@bash scripts/run-tests $(BIN)/python $(PYTEST_ARGS)
 
 # The inner loop: everything but the tests marked slow (whole pipelines, corpora, servers) and the
-# browser tests, on SQLite; under 3 minutes on the 2-core machine. `make test` stays the full check.
+# browser tests, on SQLite over two pytest-xdist workers (TEST_WORKERS=N); under 3 minutes on the
+# 2-core machine. `make test` stays the full check.
 test-fast: $(VENV)/.lock-test
 	@bash scripts/ensure-festival
-	@$(BIN)/python -m pytest -m "not slow and not browser" -q $(PYTEST_ARGS); status=$$?; \
+	@$(BIN)/python -m pytest -m "not slow and not browser" -q -n "$${TEST_WORKERS:-2}" --dist load $(PYTEST_ARGS); status=$$?; \
 	  if [ $$status -eq 5 ]; then echo "make test-fast: pytest collected no tests"; fi; exit $$status
 
 # The site's database tests once more against a real PostgreSQL server (Debian's, started under var/pg).
