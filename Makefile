@@ -72,7 +72,7 @@ test: $(VENV)/.lock-test
 	@bash scripts/run-tests $(BIN)/python $(PYTEST_ARGS)
 
 # The inner loop: everything but the tests marked slow (whole pipelines, corpora, servers) and the
-# browser tests, on SQLite over two pytest-xdist workers (TEST_WORKERS=N); under 3 minutes on the
+# browser tests, on SQLite over two pytest-xdist workers (TEST_WORKERS=N); 2.5-4 minutes on the
 # 2-core machine. `make test` stays the full check.
 test-fast: $(VENV)/.lock-test
 	@bash scripts/ensure-festival

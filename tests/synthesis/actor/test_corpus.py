@@ -213,3 +213,25 @@ def test_closed_lips_stay_closed_while_the_head_turns(small_corpus):
     landmarks = np.load(root / clip(corpus, "rotation")["landmarks"])
     gap = (landmarks[:, lower, 1] - landmarks[:, upper, 1]).mean(axis=1)
     assert np.abs(gap).max() < 0.2
+
+
+def test_the_sentence_list_serves_the_unseen_sentence_checks():
+    """benchmarks/speech_quality.py scores speech of sentences that are not in the corpus with
+    pocketsphinx: a 30-per-emotion corpus must leave 60 of them, and the recogniser must know their
+    words (a word outside its dictionary counts as an error whoever speaks)."""
+    import os
+
+    import pocketsphinx
+
+    from synthesis.recognition import words
+
+    sentences = load_sentences()
+    assert len(set(sentences)) == len(sentences)
+    used = {text for _, _, text, _ in CorpusPlan.build(30, 0.2, sentences).sentences}
+    assert len([s for s in sentences if s not in used]) >= 60
+    dictionary = os.path.join(os.path.dirname(pocketsphinx.__file__), "model", "en-us", "cmudict-en-us.dict")
+    with open(dictionary, encoding="utf-8") as handle:
+        known = {line.split()[0].split("(")[0] for line in handle if line.strip()}
+    unknown = {word for sentence in sentences for word in words(sentence)} - known
+    # Words of the first sentences, which every default corpus is recorded from, kept as they are.
+    assert unknown == {"roadworks", "hooting", "bobbed"}
