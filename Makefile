@@ -81,11 +81,7 @@ test-fast: $(VENV)/.lock-test
 
 # The site's database tests once more against a real PostgreSQL server (Debian's, started under var/pg).
 test-postgres: $(VENV)/.lock-test
-	@url=$$(scripts/ensure-postgres) || exit $$?; \
-	  echo "database tests again, on PostgreSQL ($$url)"; \
-	  DATABASE_URL=$$url $(BIN)/python -m pytest --durations=20 -m "not browser" tests/evalsite $(PYTEST_ARGS); status=$$?; \
-	  scripts/ensure-postgres stop; \
-	  if [ $$status -eq 5 ]; then echo "make test-postgres: pytest collected no tests"; fi; exit $$status
+	@bash scripts/run-tests --postgres-only $(BIN)/python $(PYTEST_ARGS)
 
 lint: $(VENV)/.lock-test
 	$(BIN)/ruff check .

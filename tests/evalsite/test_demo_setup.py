@@ -3,7 +3,7 @@
 import urllib.request
 
 import pytest
-from django.conf import settings as django_settings
+from django.db import connection
 
 from tests.evalsite.helpers import ROOT, manage
 
@@ -90,8 +90,7 @@ def test_site_serves_admin_login_and_healthz_under_gunicorn(tmp_path, unused_tcp
 @pytest.mark.django_db
 # The SQLite run builds the demo (and builds it again) in the fingerprint test.
 @pytest.mark.skipif(
-    "sqlite" in django_settings.DATABASES["default"]["ENGINE"],
-    reason="checked on SQLite by tests/evalsite/security/test_fingerprints.py",
+    connection.vendor == "sqlite", reason="checked on SQLite by tests/evalsite/security/test_fingerprints.py"
 )
 def test_demo_build_is_idempotent(small_corpus, small_voice, media_root):
     from evalsite.demo.build import demo_stimuli, demo_studies

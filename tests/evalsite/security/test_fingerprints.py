@@ -18,7 +18,7 @@ from collections import defaultdict
 import imageio_ffmpeg
 import numpy as np
 import pytest
-from django.conf import settings as django_settings
+from django.db import connection
 from django.test import Client
 from django.urls import reverse
 
@@ -75,9 +75,7 @@ def leave_one_out_accuracy(rows: list[tuple[tuple, str]]) -> float:
 # The files and their headers do not depend on the database; one run (a minute of synthesis)
 # checks them, and the PostgreSQL run's time goes to what does. Skipped before the fixtures are
 # made: the small corpus and voice alone take half a minute.
-@pytest.mark.skipif(
-    "sqlite" not in django_settings.DATABASES["default"]["ENGINE"], reason="media fingerprints are checked on SQLite"
-)
+@pytest.mark.skipif(connection.vendor != "sqlite", reason="media fingerprints are checked on SQLite")
 def test_demo_stimuli_do_not_identify_their_system(small_corpus, small_voice, media_root, settings):
     from evalsite.demo.build import demo_studies
     from evalsite.studies.models import Study
