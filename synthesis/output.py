@@ -5,6 +5,7 @@ from __future__ import annotations
 import os
 import subprocess
 import tempfile
+from concurrent.futures import Future, ThreadPoolExecutor, wait
 from pathlib import Path
 
 from synthesis.media import AAC_OPTIONS, VideoWriter, write_wav
@@ -19,13 +20,22 @@ def write_synthesis(result, path: Path, modality: str = "av") -> None:
         staged = scratch / f"out{path.suffix.lower()}"
         size = (result.size, result.size)
         if modality == "av" and getattr(result, "audio_pending", False):
-            # The voice is still speaking: render and encode the picture meanwhile, then mux.
-            silent = scratch / "picture.mp4"
-            with VideoWriter(silent, size, result.fps) as out:
-                for frame in result.frames():
-                    out.write(frame)
-            write_wav(wav, result.audio, result.sample_rate)
-            _mux(silent, wav, staged)
+            # The voice is still speaking: render and encode the picture meanwhile, encode the
+            # sound as soon as it is there (ffmpeg on the other core, while frames are still
+            # rendered), then put the two streams together as they are.
+            silent, sound = scratch / "picture.mp4", scratch / "speech.m4a"
+            encoding = None
+            try:
+                with VideoWriter(silent, size, result.fps) as out:
+                    for frame in result.frames():
+                        out.write(frame)
+                        if encoding is None and not result.audio_pending:
+                            encoding = _start_sound(result, wav, sound)
+            finally:
+                if encoding is not None:  # let it finish before its directory goes
+                    wait([encoding])
+            (encoding or _start_sound(result, wav, sound)).result()
+            _mux(silent, sound, staged)
             os.replace(staged, path)
             return
         if modality != "video":
@@ -42,18 +52,32 @@ def write_synthesis(result, path: Path, modality: str = "av") -> None:
         os.replace(staged, path)
 
 
-def _mux(video: Path, wav: Path, out: Path) -> None:
-    """``video``'s H.264 stream as it is, with ``wav`` as AAC, into a faststart MP4."""
-    _encode_aac([video, wav], out, ["-map", "0:v", "-map", "1:a", "-c:v", "copy"])
+def _start_sound(result, wav: Path, out: Path) -> Future:
+    """Encode ``result``'s audio as AAC into ``out`` in a thread of its own (ffmpeg's work does not
+    hold the interpreter): a future whose ``result()`` raises what the encoding raised."""
+
+    def encode() -> None:
+        write_wav(wav, result.audio, result.sample_rate)
+        _encode_m4a(wav, out)
+
+    pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="vtts-sound")
+    future = pool.submit(encode)
+    pool.shutdown(wait=False)  # the thread ends with its one task
+    return future
+
+
+def _mux(video: Path, sound: Path, out: Path) -> None:
+    """``video``'s H.264 stream and ``sound``'s AAC stream, both as they are, into a faststart MP4."""
+    _ffmpeg([video, sound], out, ["-map", "0:v", "-map", "1:a", "-c", "copy"])
 
 
 def _encode_m4a(wav: Path, out: Path) -> None:
-    _encode_aac([wav], out)
+    """``wav`` as AAC (the project's settings) in a faststart M4A."""
+    _ffmpeg([wav], out, ["-c:a", "aac", *AAC_OPTIONS])
 
 
-def _encode_aac(inputs: list[Path], out: Path, options: list[str] = ()) -> None:
-    """ffmpeg from ``inputs`` to ``out`` with the sound as AAC (the project's settings) and the
-    index at the front (faststart), after ``options``."""
+def _ffmpeg(inputs: list[Path], out: Path, options: list[str]) -> None:
+    """ffmpeg from ``inputs`` to ``out`` with ``options`` and the index at the front (faststart)."""
     import imageio_ffmpeg
 
     sources = [argument for path in inputs for argument in ("-i", str(path))]
@@ -66,9 +90,6 @@ def _encode_aac(inputs: list[Path], out: Path, options: list[str] = ()) -> None:
             "-y",
             *sources,
             *options,
-            "-c:a",
-            "aac",
-            *AAC_OPTIONS,
             "-movflags",
             "+faststart",
             str(out),

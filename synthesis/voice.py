@@ -31,6 +31,7 @@ from synthesis.hmm.gv import GlobalVariance
 from synthesis.hmm.tree import Tree
 from synthesis.lip_closure import keep_closures
 from synthesis.progress import Progress
+from synthesis.speech_worker import SpeechWorker
 
 VOICE_FORMAT = "vtts-voice"
 # 2: the AAM stream's global-variance model (version 1 voices load without it)
@@ -280,10 +281,14 @@ class Synthesizer:
 
     def __init__(self, voice: Voice | Path | str):
         self.voice = voice if isinstance(voice, Voice) else load_voice(Path(voice))
+        # The voice's own speech is generated in a process of its own, started with the first clip.
+        self.speech_worker = SpeechWorker(self.voice.speech) if self.voice.speech is not None else None
         if front_end(self.voice) == "festival":
             from synthesis.frontend import festival
 
-            festival.prestart()  # festival loads while the first sentence is analysed
+            # festival loads while the first sentence is analysed; a voice with its own speech asks
+            # it for phones only
+            festival.prestart(speech=self.voice.speech is None)
 
     def speaker(self, vector: np.ndarray, engine: str):
         """The sentence-to-speech function of ``engine`` in the expression ``vector``: festival's
@@ -294,14 +299,20 @@ class Synthesizer:
 
         return lambda sentence: actor_speech(sentence, vector, "festival")
 
-    def timer(self, vector: np.ndarray):
+    def timer(self, vector: np.ndarray, timed: bool = True):
         """The sentence-to-phones function of this voice's front end that returns silence in
-        place of speech (festival's timing voice, a fifth of the time), or ``None`` when the front
-        end is quick enough to speak (espeak-ng)."""
+        place of speech, or ``None`` when the front end is quick enough to speak (espeak-ng).
+
+        ``timed``: the phones with festival's timing (its timing voice, a fifth of the time of its
+        speech); otherwise untimed, from its text analysis alone (a fifth again), for phones that
+        the voice's own duration model times.
+        """
         if front_end(self.voice) != "festival":
             return None
-        from synthesis.actor.speech import actor_timing
+        from synthesis.actor.speech import actor_phones, actor_timing
 
+        if not timed:
+            return actor_phones
         return lambda sentence: actor_timing(sentence, vector)
 
     def synthesize(
@@ -359,7 +370,8 @@ class Synthesizer:
         check_trained(voice, vector)
         lam = expression_lambda(vector, voice.stream.weights_)
         prosody, speaker = prosody_for(vector), self.speaker(vector, engine)
-        timer = self.timer(vector) if engine == "model" or speaker is not None else None
+        by_model = durations == "model" or (engine == "model" and durations == "audio")
+        timer = self.timer(vector, timed=not by_model) if engine == "model" or speaker is not None else None
         # Festival's voice takes most of the time from text to clip: its timing voice gives the
         # phones first, and the voice speaks in the background while the face is generated and
         # rendered (video without audio does not wait for it at all). The model's own speech needs
@@ -368,7 +380,6 @@ class Synthesizer:
         spoken = None
         if speaker is not None and timer is not None and durations != "model" and speech:
             spoken = _background().submit(analyse, text, prosody, lead_in=LEAD_IN, speak=speaker)
-        by_model = durations == "model" or (engine == "model" and durations == "audio")
         frames = None if by_model else phone_frames_from_times(utterance.phones, utterance.duration)
         asked = voice.stream.asked_questions()
         if engine == "model":
@@ -408,8 +419,7 @@ class Synthesizer:
         self, params, plan, spoken_phones, lam, gv: bool, speech: bool, fps: float, size: int
     ) -> Synthesis:
         """The clip whose audio the voice's acoustic streams generate on the face's own plan: in the
-        background, while the frames are rendered (WORLD's synthesis, most of the speech's time,
-        runs outside the interpreter's lock)."""
+        worker process (``synthesis.speech_worker``), while the frames are rendered."""
         from synthesis.acoustics.world import SAMPLE_RATE
         from synthesis.frontend.labels import TimedPhone
 
@@ -419,10 +429,7 @@ class Synthesizer:
             for i, phone in enumerate(spoken_phones)
         ]
         total = int(round(len(params) / fps * SAMPLE_RATE))
-        if speech:
-            audio = _background().submit(_model_speech, self.voice.speech, plan, lam, gv, total)
-        else:
-            audio = np.zeros(total, np.int16)
+        audio = self.speech_worker.submit(plan, lam, gv, total) if speech else np.zeros(total, np.int16)
         return Synthesis(params, audio, SAMPLE_RATE, fps, phones, size, self.voice.aam)
 
 
@@ -430,25 +437,12 @@ _pool: tuple[int, ThreadPoolExecutor] | None = None
 
 
 def _background() -> ThreadPoolExecutor:
-    """One worker thread for speech that goes on while the face is rendered (a forked child gets
-    its own: threads do not survive a fork)."""
+    """One worker thread for festival's speech, which goes on while the face is rendered (a forked
+    child gets its own: threads do not survive a fork)."""
     global _pool
     if _pool is None or _pool[0] != os.getpid():
         _pool = (os.getpid(), ThreadPoolExecutor(max_workers=1, thread_name_prefix="vtts-speech"))
     return _pool[1]
-
-
-def _model_speech(model: SpeechModel, plan, lam: np.ndarray, gv: bool, total: int) -> np.ndarray:
-    """``total`` samples of the voice's own speech on ``plan``: int16 at the vocoder's rate."""
-    from synthesis.acoustics.world import synthesise
-    from synthesis.hmm.acoustic import generate_speech
-    from synthesis.hmm.generation import expand
-
-    state_means = {name: expand(stream, plan, lam) for name, stream in model.streams.items()}
-    wave = synthesise(generate_speech(model, state_means, lam, plan.speech(), gv))
-    audio = np.zeros(total, np.int16)
-    audio[: min(total, len(wave))] = wave[:total]
-    return audio
 
 
 def _clip_audio(spoken, total: int, phones: list) -> np.ndarray:

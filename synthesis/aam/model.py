@@ -27,7 +27,7 @@ from synthesis.aam.procrustes import apply, generalised_procrustes, invert, simi
 from synthesis.aam.reference import ReferenceFrame
 from synthesis.aam.teeth import StaticTeeth
 from synthesis.aam.training import Sample, TrainingSet
-from synthesis.geometry import constrained_delaunay, mesh_box, triangles_inside, warp_into
+from synthesis.geometry import constrained_delaunay, mesh_box, triangle_affines, triangles_inside, warp_into
 from synthesis.geometry.warp import rasterise
 
 KINDS = ("base", "decomp", "regions", "full")
@@ -379,17 +379,31 @@ class AAM:
         if placement is None:
             placement = self.placement_ * scale
         params = np.asarray(params, float)
-        shape = (self.mean_shape_.ravel() + params @ self.shape_modes_).reshape(-1, 2)
-        image_shape = apply(placement, shape)
-        basis = self._texture_basis()
         if texture is None:
             texture = self.textures(params[None])[0]
+        shapes, meshes, affines = self._frame_geometry(params[None], placement)
+        return self._compose(backdrop, backdrop_float, texture, shapes[0], meshes[0], affines[0], placement)
+
+    def _frame_geometry(self, params: np.ndarray, placement: np.ndarray):
+        """What the warp of each of many frames needs, in one pass: the model-frame shapes
+        (n, V, 2), the meshes the texture is warped onto in the image (n, V', 2), and their
+        triangles' affine maps back onto the texture (n, n_triangles, 2, 3)."""
+        shapes = (self.mean_shape_.ravel() + params @ self.shape_modes_).reshape(len(params), -1, 2)
+        image_shapes = apply(placement, shapes)
         if self.extension_ is None:
-            dst = image_shape
+            meshes = image_shapes
         else:
             # Face and extension in one warp, from an atlas holding both reference frames: they
             # share the face outline, so one pass also leaves no seam between them.
-            dst = np.vstack([image_shape, image_shape, apply(placement, self.extension_shape(params))])
+            ext = self.extension_
+            extension = (ext["shape_mean"] + params @ ext["shape_modes"]).reshape(len(params), -1, 2)
+            meshes = np.concatenate([image_shapes, image_shapes, apply(placement, extension)], axis=1)
+        basis = self._texture_basis()
+        return shapes, meshes, triangle_affines(np.asarray(basis["src"], float), meshes, basis["triangles"])
+
+    def _compose(self, backdrop, backdrop_float, texture, shape, dst, affines, placement) -> np.ndarray:
+        """One frame: the texture warped onto ``dst`` over the backdrop, the teeth inside the lips."""
+        basis = self._texture_basis()
         frame = backdrop.copy()
         # Only the box warp_into paints is composited in floating point; the rest of the frame is
         # the backdrop as it is.
@@ -399,7 +413,7 @@ class AAM:
         x0, y0, x1, y1 = box
         region = backdrop_float[y0:y1, x0:x1].copy()
         origin = np.array([x0, y0], float)
-        warp_into(region, texture, basis["src"], dst - origin, basis["triangles"])
+        warp_into(region, texture, basis["src"], dst - origin, basis["triangles"], affines=_shifted(affines, origin))
         if self.teeth_ is not None:
             # The teeth over the face's own mouth texture, inside the inner lips only and in
             # proportion to how far the lips are apart (StaticTeeth.opacity).
@@ -425,12 +439,17 @@ class AAM:
         return flat.reshape(len(params), *basis["mean"].shape)
 
     def render_frames(self, params: np.ndarray, size=None, batch: int = 32):
-        """Frames for a sequence of parameters (n, n_modes), one at a time, textures in batches."""
+        """Frames for a sequence of parameters (n, n_modes), one at a time: textures and warp
+        geometry in batches (one matrix product and one pass of small-array arithmetic for many
+        frames), the pixels frame by frame; each frame is the one :meth:`render` gives."""
         params = np.asarray(params, float)
+        backdrop, backdrop_float, scale = self._backdrop(size)
+        placement = self.placement_ * scale
         for start in range(0, len(params), batch):
             chunk = params[start : start + batch]
-            for p, texture in zip(chunk, self.textures(chunk), strict=True):
-                yield self.render(p, size, texture=texture)
+            geometry = zip(self.textures(chunk), *self._frame_geometry(chunk, placement), strict=True)
+            for texture, shape, mesh, affines in geometry:
+                yield self._compose(backdrop, backdrop_float, texture, shape, mesh, affines, placement)
 
     def _backdrop(self, size=None, placement: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, float]:
         """The backdrop of a frame at an output size with its face at ``placement`` (None: the
@@ -536,3 +555,10 @@ def _hull_ring(points: np.ndarray) -> list[int]:
     from scipy.spatial import ConvexHull
 
     return [int(i) for i in ConvexHull(points).vertices]
+
+
+def _shifted(affines: np.ndarray, origin: np.ndarray) -> np.ndarray:
+    """Maps from image points (n_triangles, 2, 3) as maps from points relative to ``origin``."""
+    out = affines.copy()
+    out[:, :, 2] += out[:, :, :2] @ origin
+    return out

@@ -31,6 +31,11 @@ F0_FLOOR, F0_CEILING = 60.0, 500.0  # Hz: low men to high children
 # 2048, and synthesis costs in proportion (0.17 against 0.44 s for 11.5 s of speech); the envelope
 # of a voice below 71 Hz is smoothed a little more, nothing else changes.
 ENVELOPE_F0_FLOOR = 71.0
+# Synthesis sums one minimum-phase response per pulse, each as long as its FFT; 512 points (23 ms at
+# 22.05 kHz) hold a response of this voice's envelopes (40 mel-cepstral coefficients) and take half
+# the time of analysis's 1024 (0.14 against 0.26 s for 11.5 s of speech), which is most of what the
+# voice's own speech costs ``say``.
+SYNTHESIS_FFT_SIZE = 512
 APERIODICITY_FLOOR_DB = -60.0
 # DIO halves the F0 now and then (at voicing edges, in low creaky stretches): on the default actor's
 # speech 2.5% of voiced frames lie at 0.35-0.47 of their utterance's median and almost none between
@@ -164,7 +169,7 @@ def synthesise(features: AcousticFeatures) -> np.ndarray:
     """A waveform from WORLD features: ndarray (len(features) * frame period,), int16 at SAMPLE_RATE."""
     import pyworld
 
-    size = fft_size()
+    size = SYNTHESIS_FFT_SIZE
     envelope = pyworld.decode_spectral_envelope(np.ascontiguousarray(features.mcep, float), SAMPLE_RATE, size)
     aperiodicity = decode_aperiodicity(features.bap, size // 2 + 1)
     wave = pyworld.synthesize(

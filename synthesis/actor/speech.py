@@ -41,3 +41,9 @@ def actor_timing(text: str, weights: np.ndarray) -> SpeechResult:
     """The phones ``actor_speech(text, weights)`` gives, with silence for its audio (festival's
     timing voice: the delivery's rate changes the timing, its pitch, tilt and energy do not)."""
     return festival.timing(text, speed=delivery_for(np.asarray(weights, float)).speed)
+
+
+def actor_phones(text: str) -> SpeechResult:
+    """The phones ``actor_speech`` gives ``text`` in any expression, untimed (festival's front end
+    alone), for speech that the voice's own duration model times."""
+    return festival.phones(text)

@@ -92,22 +92,28 @@ def parse_weights(items: list[str]) -> dict[str, float]:
     return weights
 
 
-def _prestart_festival(voice: Path | None) -> None:
-    """Start festival's processes first thing when the voice speaks with it (the default voice
-    does), so that they load during this command's second of imports rather than after it. The
-    voice is read properly later, and refused there if broken."""
+def _prestart_festival(voice: Path | None, engine: str | None) -> None:
+    """Start festival's processes first thing when the voice's front end is festival (the default
+    voice's is), so that they load during this command's second of imports rather than after it:
+    the one that speaks only when festival is to speak (``--speech festival``, or a voice without
+    speech streams of its own). The voice is read properly later, and refused there if broken."""
     try:
-        speech = "festival" if voice is None else json.loads((voice / "voice.json").read_text())["info"]["speech"]
-    except (OSError, ValueError, KeyError, TypeError):
+        meta = (
+            {"info": {"speech": "festival", "streams": "av"}}
+            if voice is None
+            else json.loads((voice / "voice.json").read_text())
+        )
+        front_end, streams = meta["info"]["speech"], meta["info"].get("streams", "video")
+    except (OSError, ValueError, KeyError, TypeError, AttributeError):
         return
-    if speech == "festival":
+    if front_end == "festival":
         from synthesis.frontend import festival
 
-        festival.prestart()
+        festival.prestart(speech=engine == "festival" or (engine is None and streams != "av"))
 
 
 def run(args: argparse.Namespace) -> int:
-    _prestart_festival(args.voice)
+    _prestart_festival(args.voice, args.speech)
     from synthesis.actor.corpus import MAX_SIZE, MIN_SIZE
     from synthesis.errors import UsageError
     from synthesis.files import check_output

@@ -97,7 +97,10 @@ PHONE_MAP = {
 VOWELS = {"aa", "ae", "ah", "ao", "aw", "ax", "axr", "ay", "eh", "el", "er", "ey", "ih", "iy", "ow", "oy", "uh", "uw"}
 
 # Prints one line per segment: name, end time, syllable stress, position in syllable, syllable's
-# position in word (a segment starts a word when both positions are 0). The module keeps the
+# position in word (a segment starts a word when both positions are 0). ``vtts_phones`` prints the
+# same rows from festival's front end alone (text analysis to post-lexical rules, the modules
+# SynthText runs before the HMM engine, which times the segments but never adds or drops one), with
+# 0 for every end time. The module keeps the
 # loaded model until ``current-voice`` changes name, so each restyled voice file has a name of
 # its own; the first of each option in hts_engine_params wins, so ours go in front.
 _DEFINITIONS = f"""
@@ -115,6 +118,17 @@ _DEFINITIONS = f"""
         (item.feat s "R:SylStructure.parent.R:Syllable.pos_in_word")))
     (utt.relation.items utt 'Segment))
   t)
+(define (vtts_phones text)
+  (let ((utt (eval (list 'Utterance 'Text text))))
+    (Initialize utt) (Text utt) (Token_POS utt) (Token utt) (POS utt) (Phrasify utt)
+    (Word utt) (Pauses utt) (Intonation utt) (PostLex utt)
+    (mapcar
+      (lambda (s)
+        (format t "SEG %s 0 %s %s %s\\n" (item.name s)
+          (item.feat s "R:SylStructure.parent.stress") (item.feat s "pos_in_syl")
+          (item.feat s "R:SylStructure.parent.R:Syllable.pos_in_word")))
+      (utt.relation.items utt 'Segment))
+    t))
 (format t "{SENTINEL}\\n")
 """
 
@@ -212,6 +226,11 @@ class _Festival:
             audio = np.frombuffer(handle.readframes(handle.getnframes()), np.int16)
         return audio, rate, [line.split()[1:] for line in lines if line.startswith("SEG ")]
 
+    def segments(self, text: str) -> list[list[str]]:
+        """Festival's segments of ``text`` from its front end, untimed (``vtts_phones``)."""
+        lines = self._send(f'(vtts_phones "{_scheme_string(text)}")\n(format t "{SENTINEL}\\n")\n')
+        return [line.split()[1:] for line in lines if line.startswith("SEG ")]
+
     def close(self):
         if self.process.poll() is None:
             self.process.stdin.close()
@@ -255,12 +274,14 @@ def _resident(role: str) -> _Festival:
         return process
 
 
-def prestart() -> None:
-    """Start both resident processes now, without waiting for them to load (about a quarter of a
-    second each, on the other core), so that the first sentence does not wait for them. Does
-    nothing where festival is not installed: the first request says so."""
+def prestart(speech: bool = True) -> None:
+    """Start the resident processes now, without waiting for them to load (about a quarter of a
+    second each, on the other core), so that the first sentence does not wait for them: the
+    timing process (phones, timed or not), and with ``speech`` the one that speaks (not needed
+    where a voice speaks with its own acoustic streams). Does nothing where festival is not
+    installed: the first request says so."""
     if available():
-        for role in ("timing", "speech"):
+        for role in ("timing", "speech") if speech else ("timing",):
             _resident(role)
 
 
@@ -352,6 +373,41 @@ def timing(text: str, *, speed: float = 1.0) -> SpeechResult:
     silence = np.zeros(n_samples, np.int16)
     silence.flags.writeable = False
     result = SpeechResult(silence, SAMPLE_RATE, _pronounceable(_phones(segments, n_samples), text))
+    _remember(key, result)
+    return result
+
+
+# The nominal length of each phone that ``phones`` gives: its phones carry no timing of their own.
+NOMINAL_PHONE_SECONDS = 0.1
+
+
+def phones(text: str) -> SpeechResult:
+    """The phones ``speak`` gives ``text``, from festival's front end alone, without their timing.
+
+    For speech that a voice's own duration model times (``say`` with the voice's own speech):
+    festival's text analysis takes a fifth of the timing voice's time (0.02 against 0.09 s for an
+    11-second sentence), as it leaves out the HMM engine's duration trees.
+
+    Returns
+    -------
+    SpeechResult
+        The same phones, words and stress as ``speak`` at any speed, each ``NOMINAL_PHONE_SECONDS``
+        long, and silence as long as they are.
+    """
+    text = _check_request(text, 1.0)
+    key = ("phones", text)
+    cached = _cached(key)
+    if cached is not None:
+        return cached
+    process = _resident("timing")
+    with process.lock:
+        segments = process.segments(text)
+    step = int(round(NOMINAL_PHONE_SECONDS * SAMPLE_RATE))
+    timed = [[name, str((i + 1) * step / SAMPLE_RATE), *rest] for i, (name, _, *rest) in enumerate(segments)]
+    n_samples = len(segments) * step
+    silence = np.zeros(n_samples, np.int16)
+    silence.flags.writeable = False
+    result = SpeechResult(silence, SAMPLE_RATE, _pronounceable(_phones(timed, n_samples), text))
     _remember(key, result)
     return result
 

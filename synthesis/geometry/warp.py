@@ -8,6 +8,8 @@ image has no seams. One ``cv2.remap`` does the sampling.
 
 from __future__ import annotations
 
+import math
+
 import cv2
 import numpy as np
 
@@ -17,30 +19,33 @@ def triangle_affines(src: np.ndarray, dst: np.ndarray, triangles: np.ndarray) ->
 
     Parameters
     ----------
-    src, dst : ndarray of shape (n_vertices, 2)
+    src : ndarray of shape (n_vertices, 2)
+    dst : ndarray of shape (..., n_vertices, 2)
+        One configuration, or a batch of them (the frames of a clip: one call for all).
     triangles : ndarray of shape (n_triangles, 3), int
 
     Returns
     -------
-    ndarray of shape (n_triangles, 2, 3)
+    ndarray of shape (..., n_triangles, 2, 3)
         ``A[t] @ [x, y, 1]`` is the source position of destination point (x, y) in triangle t.
         Degenerate destination triangles get the map of their first vertex (a constant).
     """
     # Closed form (a 2x2 inverse per triangle): a third of the time of a batched np.linalg.solve,
     # and this runs once per rendered frame.
     corners = np.asarray(triangles)
-    d0, d1, d2 = (dst[corners[:, k]] for k in range(3))
+    dst = np.asarray(dst, float)
+    d0, d1, d2 = (dst[..., corners[:, k], :] for k in range(3))
     s0, s1, s2 = (src[corners[:, k]] for k in range(3))
     e1, e2 = d1 - d0, d2 - d0
     f1, f2 = s1 - s0, s2 - s0
-    det = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]
+    det = e1[..., 0] * e2[..., 1] - e1[..., 1] * e2[..., 0]
     ok = np.abs(det) > 1e-9
-    inverse_det = np.where(ok, 1.0 / np.where(ok, det, 1.0), 0.0)
+    inverse_det = np.where(ok, 1.0 / np.where(ok, det, 1.0), 0.0)[..., None]
     # [e1 e2]^-1 = [[e2y, -e2x], [-e1y, e1x]] / det; the linear part is [f1 f2] [e1 e2]^-1.
-    affines = np.empty((len(corners), 2, 3))
-    affines[:, :, 0] = (f1 * e2[:, 1:] - f2 * e1[:, 1:]) * inverse_det[:, None]
-    affines[:, :, 1] = (f2 * e1[:, :1] - f1 * e2[:, :1]) * inverse_det[:, None]
-    affines[:, :, 2] = s0 - affines[:, :, 0] * d0[:, :1] - affines[:, :, 1] * d0[:, 1:]
+    affines = np.empty((*d0.shape[:-1], 2, 3))
+    affines[..., 0] = (f1 * e2[..., 1:] - f2 * e1[..., 1:]) * inverse_det
+    affines[..., 1] = (f2 * e1[..., :1] - f1 * e2[..., :1]) * inverse_det
+    affines[..., 2] = s0 - affines[..., 0] * d0[..., :1] - affines[..., 1] * d0[..., 1:]
     return affines
 
 
@@ -149,8 +154,11 @@ def mesh_box(points: np.ndarray, shape: tuple[int, int]) -> tuple[int, int, int,
     ``points`` (n, 2) in an image of ``shape`` (height, width): its bounds with a pixel of margin
     each side, clipped to the image; None when nothing of it is inside."""
     height, width = shape
-    (x0, y0), (x1, y1) = np.floor(points.min(0)).astype(int) - 1, np.ceil(points.max(0)).astype(int) + 2
-    x0, y0, x1, y1 = max(x0, 0), max(y0, 0), min(x1, width), min(y1, height)
+    # Scalars from Python's math: a fifth of the time of NumPy's floor, ceil and astype on two
+    # values, and this runs for every rendered frame.
+    (low_x, low_y), (high_x, high_y) = points.min(0).tolist(), points.max(0).tolist()
+    x0, y0 = max(math.floor(low_x) - 1, 0), max(math.floor(low_y) - 1, 0)
+    x1, y1 = min(math.ceil(high_x) + 2, width), min(math.ceil(high_y) + 2, height)
     if x1 <= x0 or y1 <= y0:
         return None
     return int(x0), int(y0), int(x1), int(y1)
@@ -164,6 +172,7 @@ def warp_into(
     triangles: np.ndarray,
     skip: np.ndarray | None = None,
     feather: bool = True,
+    affines: np.ndarray | None = None,
 ) -> np.ndarray:
     """Paint ``image`` (defined on the ``src`` mesh) onto ``canvas`` where the ``dst`` mesh lies.
 
@@ -179,6 +188,9 @@ def warp_into(
         Triangles to leave transparent (a mouth opening with teeth behind it).
     feather : bool
         Soften the mesh's outline over about one pixel.
+    affines : ndarray of shape (n_triangles, 2, 3), optional
+        ``triangle_affines(src, dst, triangles)``, when the caller has them (computed for many
+        frames in one call).
     """
     dst = np.asarray(dst, float)
     box = mesh_box(dst, canvas.shape[:2])
@@ -189,7 +201,11 @@ def warp_into(
     # One table row per affine coefficient (relative to the box's origin) and one for coverage,
     # with a leading column of zeros for uncovered pixels (label 0); each is gathered by label, and
     # the coefficients are combined with broadcast pixel offsets.
-    affines = triangle_affines(np.asarray(src, float), dst - (x0, y0), triangles)
+    if affines is None:
+        affines = triangle_affines(np.asarray(src, float), dst, triangles)
+    # The maps from the box's pixels: A [x + x0, y + y0, 1] = A [x, y, 1] + A_linear [x0, y0].
+    affines = affines.copy()
+    affines[:, :, 2] += affines[:, :, 0] * x0 + affines[:, :, 1] * y0
     tables = np.zeros((7, len(triangles) + 1), np.float32)
     tables[:6, 1:] = affines.reshape(-1, 6).T
     tables[6, 1:] = 1

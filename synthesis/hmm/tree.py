@@ -38,15 +38,34 @@ class Tree:
 
     def leaves_of(self, answers: np.ndarray) -> np.ndarray:
         """Leaf number of each context: ``answers`` of shape (n, n_questions) bool -> (n,) int."""
+        question, yes, no, depth = self._routing()
+        rows = np.arange(len(answers))
         node = np.zeros(len(answers), int)
-        for _ in range(len(self.question)):
-            inner = self.question[node] >= 0
-            if not inner.any():
-                break
-            idx = np.nonzero(inner)[0]
-            take_yes = answers[idx, self.question[node[idx]]]
-            node[idx] = np.where(take_yes, self.yes[node[idx]], self.no[node[idx]])
+        # Every context moves one level per step, those at a leaf in place: ``depth`` steps of four
+        # whole-array operations, a third of the time of sorting out the contexts still moving at
+        # each level (a sentence's 100 phones, for each state and cluster of every stream).
+        for _ in range(depth):
+            node = np.where(answers[rows, question[node]], yes[node], no[node])
         return self.leaf[node]
+
+    def _routing(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
+        """The tree with its leaves made fixed points (question 0, both branches to themselves)
+        and its depth; computed once."""
+        cached = self.__dict__.get("_routing_cache")
+        if cached is None:
+            at_leaf = self.question < 0
+            index = np.arange(len(self.question))
+            question = np.where(at_leaf, 0, self.question)
+            yes, no = np.where(at_leaf, index, self.yes), np.where(at_leaf, index, self.no)
+            depth, level = 0, np.array([0])
+            while True:
+                level = level[~at_leaf[level]]
+                if not len(level):
+                    break
+                depth += 1
+                level = np.concatenate([self.yes[level], self.no[level]])
+            cached = self.__dict__["_routing_cache"] = (question, yes, no, depth)
+        return cached
 
     def as_arrays(self, prefix: str) -> dict[str, np.ndarray]:
         return {

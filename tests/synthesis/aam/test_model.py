@@ -290,3 +290,16 @@ def test_the_backdrop_moves_the_hair_with_the_face(models, corpus):
             model.__dict__.pop("_backdrop_cache", None)
     assert np.mean([f.ssim for f in layered]) > np.mean([f.ssim for f in still]) + 0.02
     assert np.mean([f.bands["backdrop"] for f in layered]) < 0.8 * np.mean([f.bands["backdrop"] for f in still])
+
+
+@pytest.mark.parametrize("kind", ["base", "full"])
+def test_a_clip_s_frames_are_the_frames_render_draws_one_by_one(models, kind, rng):
+    """``render_frames`` computes textures and warp geometry for many frames at once; each of its
+    frames must be the one ``render`` draws alone, bit for bit (teeth and extension included)."""
+    model = models[kind]
+    params = rng.normal(0.0, 1.5, (37, len(model.mode_sd_))) * model.mode_sd_  # 37: a batch and a part
+    clip = list(model.render_frames(params, 96, batch=16))
+    assert len(clip) == len(params)
+    for p, frame in zip(params[[0, 15, 16, 36]], [clip[i] for i in (0, 15, 16, 36)], strict=True):
+        np.testing.assert_array_equal(frame, model.render(p, 96))
+    assert len({frame.tobytes() for frame in clip}) == len(clip)  # every frame its own

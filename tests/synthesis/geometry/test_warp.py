@@ -113,3 +113,30 @@ def test_warp_into_leaves_skipped_triangles_transparent(rng):
     # (OpenCV's blend divides by alpha + (1 - alpha) + 1e-5: a relative error of 1e-5)
     assert_allclose(canvas[interior], 7, rtol=1e-4)
     assert np.isclose(canvas[(index >= 0) & (index != 8)], 200, rtol=1e-4).mean() > 0.95
+
+
+def test_triangle_affines_of_a_batch_are_each_configuration_s(rng):
+    src = rng.random((30, 2)) * 100
+    triangles = np.array([rng.choice(30, 3, replace=False) for _ in range(50)])
+    batch = rng.random((4, 3, 30, 2)) * 100  # any leading shape
+    affines = triangle_affines(src, batch, triangles)
+    assert affines.shape == (4, 3, 50, 2, 3)
+    for index in np.ndindex(4, 3):
+        assert_allclose(affines[index], triangle_affines(src, batch[index], triangles), rtol=0, atol=0)
+
+
+def test_warp_into_with_given_affines_paints_what_it_computes_itself(rng):
+    points, triangles = grid_mesh(48)
+    image = rng.random((48, 48, 3)).astype(np.float32)
+    dst = points * 0.8 + [6.3, 4.1]
+    own = warp_into(np.zeros((48, 48, 3), np.float32), image, points, dst, triangles)
+    given = warp_into(
+        np.zeros((48, 48, 3), np.float32),
+        image,
+        points,
+        dst,
+        triangles,
+        affines=triangle_affines(points, dst, triangles),
+    )
+    assert_allclose(given, own, rtol=0, atol=0)
+    assert given.any()

@@ -30,6 +30,26 @@ def test_tree_splits_on_the_question_that_matters(rng):
     assert_allclose(tree.leaves_of(answers), leaf)
 
 
+def test_routing_contexts_matches_walking_the_tree_one_context_at_a_time(rng):
+    """``leaves_of`` moves every context a level per step; walking each context down by itself
+    is the independent reference, on a deep tree with unbalanced branches."""
+    answers = rng.random((300, 12)) > 0.5
+    mean = 4.0 * answers[:, 0] + 2.0 * (answers[:, 0] & answers[:, 5]) + 1.0 * (~answers[:, 0] & answers[:, 7])
+    groups = [rng.normal(m + 0.5 * a[9], 0.3, (20, 2)) for m, a in zip(mean, answers, strict=True)]
+    tree, leaf = grow_tree(make_stats(groups), answers, min_occupancy=5)
+    assert tree.n_leaves >= 5
+
+    def walk(context):
+        node = 0
+        while tree.question[node] >= 0:
+            node = tree.yes[node] if context[tree.question[node]] else tree.no[node]
+        return tree.leaf[node]
+
+    assert list(tree.leaves_of(answers)) == [walk(a) for a in answers] == list(leaf)
+    single, _ = grow_tree(make_stats(groups[:3]), answers[:3], min_occupancy=50)
+    assert single.n_leaves == 1 and list(single.leaves_of(answers[:4])) == [0] * 4
+
+
 def test_mdl_stops_on_pure_noise(rng):
     answers = rng.random((100, 8)) > 0.5
     groups = [rng.normal(0.0, 1.0, (10, 3)) for _ in answers]
