@@ -312,7 +312,10 @@ class AAM:
         s = np.atleast_2d(shapes) - self.mean_shape_.ravel()
         a = np.atleast_2d(appearances) - self.mean_appearance_
         if not sequential:
-            return np.hstack([self.shape_weight_ * s, a]) @ self.encoder_.T
+            # The encoder's shape and appearance columns apart: stacking the (n, 2V + 3P) input
+            # first copied every frame's appearance and took longer than both products.
+            split = s.shape[1]
+            return (self.shape_weight_ * s) @ self.encoder_[:, :split].T + a @ self.encoder_[:, split:].T
         out = []
         for stage in self.stages_:
             c = stage.coefficients(s, a, self.shape_weight_, self.laplacian_)

@@ -61,11 +61,13 @@ def frame_errors(model: AAM, shapes: np.ndarray, appearances: np.ndarray) -> np.
     """
     params = model.encode_normalised(shapes, appearances)
     if model.teeth_ is None:
-        generated = model.mean_appearance_ + params @ model.appearance_modes_
+        difference = (appearances - model.mean_appearance_) - params @ model.appearance_modes_
     else:  # the static teeth depend on the shape, frame by frame
-        generated = np.stack([model.reconstruct_appearance(c).ravel() for c in params])
-    difference = (appearances - generated).reshape(len(params), -1, 3)
-    return np.linalg.norm(difference, axis=2).mean(axis=1)
+        difference = appearances - np.stack([model.reconstruct_appearance(c).ravel() for c in params])
+    difference = difference.reshape(len(params), -1, 3)
+    # Each pixel's RGB distance by one contraction: np.linalg.norm over an axis of 3 took three
+    # times as long as the encoding.
+    return np.sqrt(np.einsum("npk,npk->np", difference, difference)).mean(axis=1)
 
 
 def run_reconstruction(
