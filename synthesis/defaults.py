@@ -50,17 +50,9 @@ def ensure_default_voice(
     ``train_voice``'s progress; each is used only if that step runs."""
     import shutil
 
-    from synthesis.errors import ModelFileError
-    from synthesis.voice import load_voice
-
     voice_dir = default_voice_dir(kind)
     if (voice_dir / "voice.json").is_file():
-        try:
-            cached = load_voice(voice_dir)
-            current = cached.gv is not None and cached.aam.backdrop_layers is not None and cached.speech is not None
-        except ModelFileError:
-            current = False
-        if current:
+        if _current(voice_dir):
             return voice_dir
         # A cache written by an older version of this software (refused, or without the GV model,
         # the backdrop layers or the speech streams that every default voice now has): rebuild it.
@@ -81,5 +73,25 @@ def ensure_default_voice(
         model = AAM(kind).fit(TrainingSet.from_corpus(Corpus.open(corpus_dir)))
         save_model(model, model_path)
     voice_dir.parent.mkdir(parents=True, exist_ok=True)
-    train_voice(corpus_dir, model_path, voice_dir, progress=training)
+    # The acoustic streams do not depend on the AAM: another kind's voice takes the default
+    # voice's when that one is built (manage.py demo_build builds it first), rather than training
+    # them again (most of a voice's training time).
+    shared = default_voice_dir(DEFAULT_AAM_KIND)
+    speech_from = shared if kind != DEFAULT_AAM_KIND and _current(shared) else None
+    train_voice(corpus_dir, model_path, voice_dir, speech_from=speech_from, progress=training)
     return voice_dir
+
+
+def _current(voice_dir: Path) -> bool:
+    """Whether ``voice_dir`` holds a voice this version builds by default (the GV model, the
+    backdrop layers and the speech streams): an older cache is rebuilt, not reused."""
+    from synthesis.errors import ModelFileError
+    from synthesis.voice import load_voice
+
+    if not (voice_dir / "voice.json").is_file():
+        return False
+    try:
+        voice = load_voice(voice_dir)
+    except ModelFileError:
+        return False
+    return voice.gv is not None and voice.aam.backdrop_layers is not None and voice.speech is not None

@@ -522,6 +522,24 @@ def check_trained(voice: Voice, vector: np.ndarray) -> None:
         )
 
 
+def check_speech_source(source: Voice, corpus_dir: Path, streams: str, realign: int) -> None:
+    """Refuse, with what to do, a voice whose acoustic streams another voice cannot share: one
+    without them, of another corpus, or whose states were re-aligned (its boundaries, hence its
+    streams, would differ from equal shares), or a voice asked to train without speech."""
+    if streams != "av":
+        raise ArgumentError("speech_from", "given", "needs streams av: a video-only voice has no speech to take")
+    if source.speech is None:
+        raise UsageError("the voice given for its speech has no speech streams of its own: train it with --streams av")
+    if realign or source.info.get("realign", 0):
+        raise UsageError("a voice's speech can be shared only without re-alignment (--realign 0 for both voices)")
+    theirs = Path(str(source.info.get("corpus", ""))).resolve()
+    if theirs != Path(corpus_dir).resolve():
+        raise UsageError(
+            f"the voice given for its speech was trained on {theirs}, not {Path(corpus_dir).resolve()}: "
+            "share speech only between voices of one corpus"
+        )
+
+
 def train_voice(
     corpus_dir: Path,
     aam_path: Path | AAM,
@@ -530,6 +548,7 @@ def train_voice(
     realign: int = 0,
     mdl_factor: float = 2.0,
     streams: str = "av",
+    speech_from: Voice | Path | str | None = None,
     progress: Progress | None = None,
 ) -> Voice:
     """Train a voice from a corpus and an AAM and write it to ``output`` (a new directory).
@@ -537,7 +556,10 @@ def train_voice(
     ``streams="av"`` trains the acoustic streams from the corpus's audio beside the face's
     (clips whose audio is missing, silent, clipped or shorter than their labels are left out of
     them and named in ``info["speech_notes"]``); ``"video"`` trains the face alone, which then
-    speaks with an engine. ``progress`` is told the number of steps (sentences encoded, then
+    speaks with an engine. ``speech_from`` takes the acoustic streams of a voice trained on the
+    same corpus instead of training them again: they depend on the audio and the phones' state
+    boundaries, not on the AAM, so four voices of one corpus (the demo's) need them trained once
+    (``check_speech_source``). ``progress`` is told the number of steps (sentences encoded, then
     tree-growing rounds) and each one done."""
     import time
 
@@ -563,6 +585,10 @@ def train_voice(
     if streams not in ("av", "video"):
         raise ArgumentError("streams", streams, "must be av or video")
     corpus = Corpus.open(corpus_dir)
+    source = None
+    if speech_from is not None:
+        source = speech_from if isinstance(speech_from, Voice) else load_voice(Path(speech_from))
+        check_speech_source(source, corpus_dir, streams, realign)
     aam = aam_path if isinstance(aam_path, AAM) else load_model(aam_path)
     missing = [g for g in aam.groups_ if g not in corpus.groups]
     if missing or max(aam.point_index_) >= corpus.index["n_points"]:
@@ -570,20 +596,29 @@ def train_voice(
     start = time.perf_counter()
     sentences = corpus.clips("speech", "train")
     # A corpus without usable audio is refused before the work starts.
-    problems = speech_problems(corpus, sentences) if streams == "av" else {}
+    learn_speech = streams == "av" and source is None
+    problems = speech_problems(corpus, sentences) if learn_speech else {}
     tick = None
     if progress is not None:
-        speech_rounds = len(STREAMS) if streams == "av" else 0
-        rounds = alignment_rounds(realign, streams == "av") + 1 + speech_rounds
+        speech_rounds = len(STREAMS) if learn_speech else 0
+        rounds = alignment_rounds(realign, learn_speech) + 1 + speech_rounds
         progress.start(len(sentences) + N_STATES * rounds)
         tick = progress.tick
-    data = prepare(corpus, aam, tick, speech=streams == "av", problems=problems)
+    data = prepare(corpus, aam, tick, speech=learn_speech, problems=problems)
+    if source is not None and (source.info.get("phones") != len(data.phones) or source.inventory != data.inventory):
+        raise UsageError(
+            f"the voice whose speech was given was trained on other phones than {corpus_dir} has now "
+            f"({source.info.get('phones')} against {len(data.phones)}): train the speech anew (no --speech-from)"
+        )
     boundaries = align_states(data, realign, mdl_factor=mdl_factor, progress=tick)
     stream, duration, _ = train_streams(data, mdl_factor=mdl_factor, progress=tick, boundaries=boundaries)
     gv = fit_global_variance(stream, data)
     speech = None
-    if streams == "av":
+    if learn_speech:
         speech = train_speech(data, boundaries, progress=tick)
+    elif source is not None:
+        speech = source.speech
+        data.speech_notes = list(source.info.get("speech_notes", []))
     info = {
         "corpus": str(corpus_dir),
         "aam_kind": aam.kind,
@@ -593,7 +628,7 @@ def train_voice(
         "duration_leaves": duration.n_leaves(),
         "streams": streams,
         "speech_leaves": speech.n_leaves() if speech is not None else 0,
-        "speech_sentences": len(data.speech),
+        "speech_sentences": len(data.speech) if source is None else source.info.get("speech_sentences", 0),
         "speech_notes": data.speech_notes,
         "realign": realign,
         "mdl_factor": mdl_factor,
@@ -603,6 +638,8 @@ def train_voice(
         # The voice speaks as its corpus was spoken (phone set, timing, voice): see speech_engine.
         "speech": "festival" if corpus.index.get("speech", "").startswith("festival") else "espeak",
     }
+    if source is not None:
+        info["speech_from"] = str(speech_from) if not isinstance(speech_from, Voice) else source.info.get("corpus")
     voice = Voice(aam, stream, duration, data.inventory, corpus.fps, info, gv, speech)
     save_voice(voice, output)
     return voice

@@ -36,6 +36,13 @@ def add_parser(subparsers, name: str) -> None:
         help="MDL factor of the tree-growing criterion (default 2; larger gives smaller trees)",
     )
     add_streams_argument(parser)
+    parser.add_argument(
+        "--speech-from",
+        type=Path,
+        metavar="VOICE",
+        help="take the acoustic streams of VOICE, trained on the same corpus without re-alignment, instead of "
+        "training them again (they do not depend on the AAM: the voices of one corpus's AAM kinds share them)",
+    )
     parser.set_defaults(run=run)
 
 
@@ -69,6 +76,7 @@ def run(args: argparse.Namespace) -> int:
             realign=args.realign,
             mdl_factor=args.mdl,
             streams=args.streams,
+            speech_from=args.speech_from,
             progress=bar,
         )
     info = voice.info

@@ -509,3 +509,63 @@ def test_training_names_unusable_audio_and_resamples_other_rates(small_corpus, s
     assert not (tmp_path / "none").exists()
     video = run("train", corpus, "--aam", small_voice / "aam.npz", "-o", tmp_path / "video", "--streams", "video")
     assert video.returncode == 0 and load_voice(tmp_path / "video").speech is None
+
+
+def test_voices_of_one_corpus_share_their_speech_streams(small_corpus, small_voice, tmp_path):
+    """A base-AAM voice that takes the regions voice's acoustic streams has exactly the streams it
+    would have trained itself (they do not depend on the AAM), its own face stream, and speaks."""
+    from synthesis.aam import AAM, TrainingSet, save_model
+    from synthesis.corpus import Corpus
+
+    corpus_dir = small_corpus[0]
+    aam = AAM("base").fit(TrainingSet.from_corpus(Corpus.open(corpus_dir), 30))
+    save_model(aam, tmp_path / "base.npz")
+    own = train_voice(corpus_dir, tmp_path / "base.npz", tmp_path / "own")
+    result = run(
+        "train", corpus_dir, "--aam", tmp_path / "base.npz", "-o", tmp_path / "shared", "--speech-from", small_voice
+    )
+    assert result.returncode == 0, result.stderr[-2000:]
+    shared = load_voice(tmp_path / "shared")
+    with np.load(tmp_path / "own" / "cat.npz") as a, np.load(tmp_path / "shared" / "cat.npz") as b:
+        speech_keys = [k for k in a.files if k.split("_")[0] in ("mcep", "lf0", "bap", "vuv")]
+        assert speech_keys and sorted(a.files) == sorted(b.files)
+        for key in a.files:
+            np.testing.assert_array_equal(a[key], b[key], err_msg=key)  # the face's too: same AAM
+    assert (
+        shared.info["speech_from"] == str(small_voice)
+        and shared.info["speech_sentences"] == own.info["speech_sentences"]
+    )
+    text = "Five brave violinists."
+    np.testing.assert_array_equal(
+        Synthesizer(tmp_path / "shared").synthesize(text, {"sad": 1.0}).audio,
+        Synthesizer(tmp_path / "own").synthesize(text, {"sad": 1.0}).audio,
+    )
+
+
+def test_speech_is_shared_only_between_voices_that_can_share_it(small_corpus, small_voice, tmp_path):
+    import shutil
+
+    corpus_dir = small_corpus[0]
+    other = tmp_path / "other-corpus"
+    shutil.copytree(corpus_dir, other)
+    aam = small_voice / "aam.npz"
+    assert_usage_error(
+        run("train", other, "--aam", aam, "-o", tmp_path / "a", "--speech-from", small_voice), "not " + str(other)
+    )
+    assert_usage_error(
+        run("train", corpus_dir, "--aam", aam, "-o", tmp_path / "b", "--speech-from", small_voice, "--realign", "1"),
+        "--realign 0",
+    )
+    assert_usage_error(
+        run(
+            "train", corpus_dir, "--aam", aam, "-o", tmp_path / "c", "--speech-from", small_voice, "--streams", "video"
+        ),
+        "streams av",
+    )
+    video = run("train", corpus_dir, "--aam", aam, "-o", tmp_path / "video", "--streams", "video")
+    assert video.returncode == 0
+    assert_usage_error(
+        run("train", corpus_dir, "--aam", aam, "-o", tmp_path / "d", "--speech-from", tmp_path / "video"),
+        "no speech streams",
+    )
+    assert not any((tmp_path / name).exists() for name in "abcd")

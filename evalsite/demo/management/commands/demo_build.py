@@ -20,11 +20,12 @@ class Command(BaseCommand):
     def handle(self, *args, size: int, **options):
         from synthesis.commands.progress import CountBar, frame_bar
         from synthesis.corpus import Corpus
-        from synthesis.defaults import default_corpus_dir, ensure_default_voice
+        from synthesis.defaults import DEFAULT_AAM_KIND, default_corpus_dir, ensure_default_voice
 
         start = time.perf_counter()
         voices = {}
-        for kind in AAM_KINDS:
+        # The default kind first: the other kinds' voices take its acoustic streams.
+        for kind in sorted(AAM_KINDS, key=lambda kind: kind != DEFAULT_AAM_KIND):
             self.stdout.write(f"voice with the {kind} AAM ...")
             with CountBar(f"training the {kind} voice", "step") as training:
                 voices[kind] = ensure_default_voice(
