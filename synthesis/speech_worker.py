@@ -22,8 +22,7 @@ import multiprocessing
 import os
 import threading
 import time
-from concurrent.futures import Future, ThreadPoolExecutor
-from concurrent.futures.process import BrokenProcessPool, ProcessPoolExecutor
+from concurrent.futures import Future
 
 import numpy as np
 
@@ -31,7 +30,6 @@ from synthesis.acoustics.world import synthesise
 from synthesis.hmm.acoustic import generate_speech
 from synthesis.hmm.generation import expand
 
-_model = None  # the worker process's speech model, installed by _install
 PARENT_CHECK_SECONDS = 0.5
 
 
@@ -61,31 +59,42 @@ def model_speech(model, plan, lam: np.ndarray, gv: bool, total: int) -> np.ndarr
     return audio
 
 
-def _install(model, parent: int) -> None:
-    global _model
-    _model = model
+def _serve(model, requests, parent_end, parent: int) -> None:
+    """The worker's loop: a request (plan, lam, gv, total) in, ("ok", audio) or ("error", the
+    exception) out, until the parent closes its end of the pipe or goes."""
+    parent_end.close()  # the fork's copy of the parent's end: the pipe ends when the parent's does
     threading.Thread(target=_outlive_no_parent, args=(parent,), name="vtts-parent-watch", daemon=True).start()
+    while True:
+        try:
+            plan, lam, gv, total = requests.recv()
+        except (EOFError, OSError):
+            return
+        try:
+            reply = ("ok", model_speech(model, plan, lam, gv, total))
+        except Exception as error:  # handed to the caller's future, which raises it
+            reply = ("error", error)
+        try:
+            requests.send(reply)
+        except (OSError, ValueError):
+            return
 
 
 def _outlive_no_parent(parent: int) -> None:
     """End the worker once the process that started it has gone. A parent that ends normally
-    stops its workers at exit; one killed or ended by ``os._exit`` (a forked job) cannot, and its
-    worker would otherwise wait for work for ever: the worker holds its queue's pipe open itself."""
+    closes its end of the pipe and stops its worker at exit; one killed or ended by ``os._exit``
+    (a forked job) cannot, and a worker must never outlive it."""
     while os.getppid() == parent:
         time.sleep(PARENT_CHECK_SECONDS)
     os._exit(0)
 
 
-def _speak(plan, lam, gv, total) -> np.ndarray:
-    return model_speech(_model, plan, lam, gv, total)
-
-
-def _ready() -> int:
-    return os.getpid()
-
-
 class SpeechWorker:
     """One worker process that speaks with one voice's speech model.
+
+    A plain forked process with one pipe, rather than a ``ProcessPoolExecutor``: Python 3.11's
+    pool can print an ignored ``OSError: [Errno 9] Bad file descriptor`` at interpreter exit (its
+    exit hook wakes a manager thread that has already closed its pipe), one ``say`` in six under
+    load. Requests are taken one at a time, in order.
 
     Parameters
     ----------
@@ -94,75 +103,79 @@ class SpeechWorker:
 
     def __init__(self, model):
         self.model = model
-        self._pool: ProcessPoolExecutor | None = None
-        self._owner = None  # the process that started the pool (a forked child needs its own)
-        self._thread: ThreadPoolExecutor | None = None
+        self._process = None
+        self._connection = None
+        self._owner = None  # the process that started the worker (a forked child needs its own)
+        self._lock = threading.Lock()  # one request on the pipe at a time
+
+    @property
+    def pid(self) -> int | None:
+        """The worker process's id while it runs in this process's charge, else ``None``."""
+        if self._process is not None and self._owner == os.getpid() and self._process.is_alive():
+            return self._process.pid
+        return None
 
     def start(self) -> None:
         """Start the worker now (it forks in milliseconds), so that the first sentence does not
         wait for it; does nothing if it is running."""
-        if self._pool is not None and self._owner == os.getpid():
+        if self.pid is not None:
             return
-        self._pool, self._owner = None, os.getpid()
+        self._process = self._connection = None
+        self._owner = os.getpid()
         if "fork" not in multiprocessing.get_all_start_methods():
-            return  # speech goes to the thread
+            return  # speech goes to a thread
         import pyworld  # noqa: F401 - imported once here, before the fork: the worker imports nothing
 
+        context = multiprocessing.get_context("fork")
         try:
-            pool = ProcessPoolExecutor(
-                max_workers=1,
-                mp_context=multiprocessing.get_context("fork"),
-                initializer=_install,
-                initargs=(self.model, os.getpid()),
+            parent_end, child_end = context.Pipe()
+            process = context.Process(
+                target=_serve,
+                args=(self.model, child_end, parent_end, os.getpid()),
+                name="vtts-speech-worker",
+                daemon=True,  # stopped by multiprocessing's exit handler
             )
-            pool.submit(_ready)  # starts the process without waiting for it
+            process.start()
         except (OSError, ValueError):
-            return  # no processes here (a sandbox): speech goes to the thread
-        self._pool = pool
+            return  # no processes here (a sandbox): speech goes to a thread
+        child_end.close()
+        self._process, self._connection = process, parent_end
 
     def submit(self, plan, lam: np.ndarray, gv: bool, total: int) -> Future:
-        """The speech of ``plan`` (:func:`model_speech`), as a future."""
+        """The speech of ``plan`` (:func:`model_speech`), as a future; from the worker, or from
+        this process if there is none or it dies on the way."""
         self.start()
-        if self._pool is not None:
+        future: Future = Future()
+        connection = self._connection
+
+        def exchange() -> None:
             try:
-                process_future = self._pool.submit(_speak, plan, lam, gv, total)
-            except (BrokenProcessPool, RuntimeError):
-                self._pool = None
+                if connection is None:
+                    raise EOFError("no worker process")
+                with self._lock:
+                    connection.send((plan, lam, gv, total))
+                    status, value = connection.recv()
+            except (EOFError, OSError):
+                self._process = self._connection = None  # gone: the next sentence starts another
+                status, value = _here(self.model, plan, lam, gv, total)
+            if status == "ok":
+                future.set_result(value)
             else:
-                return self._with_fallback(process_future, plan, lam, gv, total)
-        return self._in_thread(plan, lam, gv, total)
+                future.set_exception(value)
 
-    def _in_thread(self, plan, lam, gv, total) -> Future:
-        if self._thread is None or self._owner != os.getpid():
-            self._thread = ThreadPoolExecutor(max_workers=1, thread_name_prefix="vtts-model-speech")
-        return self._thread.submit(model_speech, self.model, plan, lam, gv, total)
-
-    def _with_fallback(self, process_future: Future, plan, lam, gv, total) -> Future:
-        """``process_future``, or the same speech from the thread if the worker died."""
-        result: Future = Future()
-
-        def settle(done: Future) -> None:
-            error = done.exception()
-            if isinstance(error, BrokenProcessPool):
-                self._pool = None
-                retry = self._in_thread(plan, lam, gv, total)
-                retry.add_done_callback(lambda again: _copy(again, result))
-            else:
-                _copy(done, result)
-
-        process_future.add_done_callback(settle)
-        return result
+        threading.Thread(target=exchange, name="vtts-model-speech", daemon=True).start()
+        return future
 
     def close(self) -> None:
         """Stop the worker (it is stopped at exit anyway)."""
-        if self._pool is not None and self._owner == os.getpid():
-            self._pool.shutdown(wait=False, cancel_futures=True)
-        self._pool = None
+        if self._connection is not None and self._owner == os.getpid():
+            self._connection.close()
+            self._process.join(timeout=5)
+        self._process = self._connection = None
 
 
-def _copy(source: Future, target: Future) -> None:
-    error = source.exception()
-    if error is not None:
-        target.set_exception(error)
-    else:
-        target.set_result(source.result())
+def _here(model, plan, lam, gv, total) -> tuple[str, object]:
+    try:
+        return "ok", model_speech(model, plan, lam, gv, total)
+    except Exception as error:  # the caller's future raises it
+        return "error", error

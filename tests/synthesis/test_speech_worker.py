@@ -16,8 +16,8 @@ TEXT = "Thick fog rolled over the hills before dawn."
 
 
 def worker_pids(synthesizer) -> list[int]:
-    pool = synthesizer.speech_worker._pool
-    return sorted(pool._processes) if pool is not None else []
+    pid = synthesizer.speech_worker.pid
+    return [pid] if pid is not None else []
 
 
 def test_the_worker_process_speaks_the_samples_the_interpreter_would(small_voice, monkeypatch):
@@ -29,7 +29,7 @@ def test_the_worker_process_speaks_the_samples_the_interpreter_would(small_voice
 
     from synthesis.speech_worker import SpeechWorker
 
-    monkeypatch.setattr(SpeechWorker, "start", lambda self: setattr(self, "_pool", None))
+    monkeypatch.setattr(SpeechWorker, "start", lambda self: None)  # no process: generated here
     reference = Synthesizer(small_voice).synthesize(TEXT, {"afraid": 0.6, "sad": 0.4})
     np.testing.assert_array_equal(reference.params, spoken.params)
     np.testing.assert_array_equal(reference.audio, audio)
@@ -109,3 +109,13 @@ def test_festival_s_untimed_phones_are_its_timed_ones(text):
     for speed in (0.8, 1.0, 1.2):
         assert [(p.name, p.word_index) for p in festival.timing(text, speed=speed).phones] == untimed
     assert any(name.startswith("'") for name, _ in untimed)
+
+
+def test_an_error_in_the_worker_is_raised_by_the_clip_and_the_worker_goes_on(small_voice):
+    synthesizer = Synthesizer(small_voice)
+    good = synthesizer.synthesize(TEXT, {"angry": 1.0}).audio
+    (pid,) = worker_pids(synthesizer)
+    with pytest.raises(AttributeError):
+        synthesizer.speech_worker.submit(None, np.ones(7), True, 100).result(30)  # no plan
+    assert worker_pids(synthesizer) == [pid]
+    np.testing.assert_array_equal(synthesizer.synthesize(TEXT, {"angry": 1.0}).audio, good)
