@@ -17,7 +17,7 @@ DEMO_RECORD_ARGS := --sentences-per-emotion 4 --size 192
 DEMO_BUILD_ARGS := --size 192
 else
 DEMO_VAR := $(CURDIR)/var
-DEMO_RECORD_ARGS := --sentences-per-emotion 10
+DEMO_RECORD_ARGS := --sentences-per-emotion 30
 DEMO_BUILD_ARGS :=
 endif
 DEMO_CORPUS := $(DEMO_VAR)/corpus/default

@@ -9,11 +9,14 @@ from pathlib import Path
 from synthesis.progress import Progress
 
 VAR_DIR = Path(os.environ.get("VTTS_VAR_DIR", Path(__file__).resolve().parents[1] / "var"))
-DEFAULT_SENTENCES_PER_EMOTION = 10
+# 30 sentences per emotion (24 to train on, 6 held out): the voice's own speech of new sentences is
+# then within 3 points of the recordings' word error rate (20.1% against 17.6%; at 10 per emotion
+# 45% against 27%), for a first build of about four minutes instead of two (docs/synthesis.md).
+DEFAULT_SENTENCES_PER_EMOTION = 30
 
 
 def sentences_per_emotion() -> int:
-    """The default corpus's size: ``VTTS_DEFAULT_SENTENCES_PER_EMOTION`` (2-100) or 10.
+    """The default corpus's size: ``VTTS_DEFAULT_SENTENCES_PER_EMOTION`` (2-100) or 30.
 
     A smaller corpus records and trains faster (a first ``say`` on a slow machine, the test
     suite) and gives a weaker voice; an unusable value is refused rather than guessed at.
@@ -25,7 +28,7 @@ def sentences_per_emotion() -> int:
         return DEFAULT_SENTENCES_PER_EMOTION
     if not value.isdigit() or not 2 <= int(value) <= 100:
         raise UsageError(
-            f"VTTS_DEFAULT_SENTENCES_PER_EMOTION={value!r} must be a whole number from 2 to 100 (or unset for 10)"
+            f"VTTS_DEFAULT_SENTENCES_PER_EMOTION={value!r} must be a whole number from 2 to 100 (or unset for 30)"
         )
     return int(value)
 

@@ -27,14 +27,25 @@ CODES = {
 }
 
 
+# Held-out sentences the demo's studies use: one for practice and two to rate, each in every
+# emotion by four voices (72 synthesized clips); a corpus with more keeps its others for the
+# user's own studies.
+DEMO_SENTENCES = 3
+
+
+def demo_sentences(corpus) -> list[str]:
+    """The texts of the held-out sentences the demo uses: the first ``DEMO_SENTENCES`` in order."""
+    return sorted({clip["text"] for clip in corpus.clips(kind="speech", split="test")})[:DEMO_SENTENCES]
+
+
 def demo_stimuli(*, corpus_dir: Path, voices: dict[str, Path], size: int = 256, progress=None) -> dict:
     """Synthesize and import every stimulus the demo studies need; returns how many were made."""
     from synthesis.corpus import Corpus
     from synthesis.voice import Synthesizer
 
     corpus = Corpus.open(corpus_dir)
-    tests = corpus.clips(kind="speech", split="test")
-    texts = sorted({clip["text"] for clip in tests})
+    texts = demo_sentences(corpus)
+    tests = [clip for clip in corpus.clips(kind="speech", split="test") if clip["text"] in texts]
     sentences = {text: sentence_get_or_create(key=f"test-{i + 1:02d}", text=text) for i, text in enumerate(texts)}
     made = 0
     original, _ = System.objects.get_or_create(

@@ -104,3 +104,22 @@ def test_demo_build_is_idempotent(small_corpus, small_voice, media_root):
     again = demo_stimuli(corpus_dir=small_corpus[0], voices=voices, size=64)
     demo_studies(again["sentences"])
     assert again["stimuli_made"] == 0 and Stimulus.objects.count() == n and Study.objects.count() == 3
+
+
+def test_the_demo_keeps_to_three_held_out_sentences():
+    """A default corpus of 30 sentences per emotion holds six sentences out; the demo's studies
+    use the first three (one for practice), whatever the corpus's size."""
+    from evalsite.demo.build import DEMO_SENTENCES, demo_sentences
+
+    class Held:
+        def __init__(self, texts):
+            self.texts = texts
+
+        def clips(self, kind, split):
+            assert (kind, split) == ("speech", "test")
+            return [{"text": text, "emotion": emotion} for text in self.texts for emotion in ("sad", "happy")]
+
+    six = [f"Sentence {c}." for c in "FBDACE"]
+    assert DEMO_SENTENCES == 3
+    assert demo_sentences(Held(six)) == ["Sentence A.", "Sentence B.", "Sentence C."]
+    assert demo_sentences(Held(six[:2])) == ["Sentence B.", "Sentence F."]

@@ -7,7 +7,7 @@ import time
 from django.core.management.base import BaseCommand
 from tqdm import tqdm
 
-from evalsite.demo.build import AAM_KINDS, demo_stimuli, demo_studies
+from evalsite.demo.build import AAM_KINDS, demo_sentences, demo_stimuli, demo_studies
 from synthesis import EMOTIONS
 
 
@@ -32,8 +32,7 @@ class Command(BaseCommand):
                     kind, recording=frame_bar("recording the default actor"), training=training
                 )
         corpus_dir = default_corpus_dir()
-        tests = Corpus.open(corpus_dir).clips(kind="speech", split="test")
-        n_sentences = len({clip["text"] for clip in tests})
+        n_sentences = len(demo_sentences(Corpus.open(corpus_dir)))
         with tqdm(total=len(AAM_KINDS) * n_sentences * len(EMOTIONS), desc="demo stimuli", unit="clip") as progress:
             made = demo_stimuli(corpus_dir=corpus_dir, voices=voices, size=size, progress=progress)
         studies = demo_studies(made["sentences"])
