@@ -136,8 +136,10 @@ class SpeechWorker:
                 daemon=True,  # stopped by multiprocessing's exit handler
             )
             process.start()
-        except (OSError, ValueError):
-            return  # no processes here (a sandbox): speech goes to a thread
+        except (OSError, ValueError, AssertionError):
+            # No processes here (a sandbox), or this is a daemonic process (a multiprocessing
+            # pool's worker), which may not have children: speech goes to a thread.
+            return
         child_end.close()
         self._process, self._connection = process, parent_end
 

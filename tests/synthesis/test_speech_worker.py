@@ -119,3 +119,21 @@ def test_an_error_in_the_worker_is_raised_by_the_clip_and_the_worker_goes_on(sma
         synthesizer.speech_worker.submit(None, np.ones(7), True, 100).result(30)  # no plan
     assert worker_pids(synthesizer) == [pid]
     np.testing.assert_array_equal(synthesizer.synthesize(TEXT, {"angry": 1.0}).audio, good)
+
+
+def test_a_pool_worker_which_may_not_have_children_speaks_in_a_thread(small_voice):
+    """multiprocessing's daemonic pool workers may not start processes: the speech is generated
+    in the worker's own thread instead, the same samples."""
+    import multiprocessing
+
+    reference = Synthesizer(small_voice).synthesize(TEXT, {"neutral": 1.0}).audio
+    with multiprocessing.get_context("fork").Pool(1) as pool:
+        audio, had_worker = pool.apply(_speak_in_pool, (str(small_voice),))
+    assert not had_worker
+    np.testing.assert_array_equal(audio, reference)
+
+
+def _speak_in_pool(voice: str):
+    synthesizer = Synthesizer(voice)
+    audio = synthesizer.synthesize(TEXT, {"neutral": 1.0}).audio
+    return audio, synthesizer.speech_worker.pid is not None
