@@ -11,7 +11,7 @@ from synthesis.progress import Progress
 VAR_DIR = Path(os.environ.get("VTTS_VAR_DIR", Path(__file__).resolve().parents[1] / "var"))
 # 30 sentences per emotion (24 to train on, 6 held out): the voice's own speech of new sentences is
 # then within 3 points of the recordings' word error rate (20.1% against 17.6%; at 10 per emotion
-# 45% against 27%), for a first build of about four minutes instead of two (docs/synthesis.md).
+# 45% against 27%), for a first build of 199 s instead of about 100 on 2 cores (docs/synthesis.md).
 DEFAULT_SENTENCES_PER_EMOTION = 30
 
 
