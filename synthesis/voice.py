@@ -385,7 +385,19 @@ class Synthesizer:
         if engine == "model":
             asked = np.union1d(asked, voice.speech.asked_questions())
         plan = plan_states(voice.duration, voice.inventory, utterance.contexts, frames, lam, asked)
-        static, used = generate_trajectory(
+        fps = fps or voice.fps
+        # With an engine's timings the clip covers the whole speech, in whole frames, as a recording
+        # of it does (record-corpus): rounding to model frames first could drop the last video frame,
+        # and a clip one frame shorter than the recording of its sentence told the systems apart.
+        seconds = sum(plan.phone_frames) / MODEL_RATE if by_model else utterance.duration
+        n_frames = max(int(np.ceil(seconds * fps - 1e-9)), 1)
+        size = size or int(voice.aam.backdrop_.shape[0])
+        model_speech = None
+        if engine == "model":
+            # The speech needs only the plan: the worker starts on it now, on the other core, while
+            # the face's trajectory is generated here (before, that core idled until it was).
+            model_speech = self._model_speech(plan, utterance.phones, lam, gv, speech, n_frames / fps)
+        static, _ = generate_trajectory(
             voice.stream,
             voice.duration,
             voice.inventory,
@@ -396,16 +408,10 @@ class Synthesizer:
             partial(keep_closures, voice.aam),
             plan,
         )
-        fps = fps or voice.fps
-        # With an engine's timings the clip covers the whole speech, in whole frames, as a recording
-        # of it does (record-corpus): rounding to model frames first could drop the last video frame,
-        # and a clip one frame shorter than the recording of its sentence told the systems apart.
-        seconds = sum(used) / MODEL_RATE if by_model else utterance.duration
-        n_frames = max(int(np.ceil(seconds * fps - 1e-9)), 1)
         params = to_video_rate(static, fps, n_frames) * voice.aam.mode_sd_
-        size = size or int(voice.aam.backdrop_.shape[0])
-        if engine == "model":
-            return self._with_model_speech(params, plan, utterance.phones, lam, gv, speech, fps, size)
+        if model_speech is not None:
+            audio, sample_rate, phones = model_speech
+            return Synthesis(params, audio, sample_rate, fps, phones, size, voice.aam)
         total = int(round(n_frames / fps * utterance.sample_rate))
         if spoken is not None:
             # Queued behind the speech on the same worker, so it only waits for a finished future.
@@ -415,11 +421,10 @@ class Synthesizer:
             audio = _clip_audio(utterance if audible else None, total, utterance.phones)
         return Synthesis(params, audio, utterance.sample_rate, fps, utterance.phones, size, voice.aam)
 
-    def _with_model_speech(
-        self, params, plan, spoken_phones, lam, gv: bool, speech: bool, fps: float, size: int
-    ) -> Synthesis:
-        """The clip whose audio the voice's acoustic streams generate on the face's own plan: in the
-        worker process (``synthesis.speech_worker``), while the frames are rendered."""
+    def _model_speech(self, plan, spoken_phones, lam, gv: bool, speech: bool, seconds: float):
+        """The voice's own speech on the face's plan, started in the worker process
+        (``synthesis.speech_worker``): (a future of the audio, or silence; its sample rate; the
+        phones timed by the plan)."""
         from synthesis.acoustics.world import SAMPLE_RATE
         from synthesis.frontend.labels import TimedPhone
 
@@ -428,9 +433,9 @@ class Synthesizer:
             TimedPhone(phone.name, float(edges[i]), float(edges[i + 1]), phone.word)
             for i, phone in enumerate(spoken_phones)
         ]
-        total = int(round(len(params) / fps * SAMPLE_RATE))
+        total = int(round(seconds * SAMPLE_RATE))
         audio = self.speech_worker.submit(plan, lam, gv, total) if speech else np.zeros(total, np.int16)
-        return Synthesis(params, audio, SAMPLE_RATE, fps, phones, size, self.voice.aam)
+        return audio, SAMPLE_RATE, phones
 
 
 _pool: tuple[int, ThreadPoolExecutor] | None = None

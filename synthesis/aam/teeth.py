@@ -15,12 +15,13 @@ frames rendered back: SSIM inside the mouth 0.44, against 0.81 with the fade).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import cv2
 import numpy as np
 
-from synthesis.aam.procrustes import apply, invert, similarity
+from synthesis.aam.procrustes import invert, similarity
 from synthesis.pointsets import inner_lip_pairs
 
 # The inner-lip gap at which the teeth begin to show, and over which they fade in fully, as
@@ -98,11 +99,20 @@ class StaticTeeth:
     def opacity(self, shape: np.ndarray) -> float:
         """How much of the teeth shows for a model-frame shape (V, 2): 0 to 1 with the inner
         lips' mean vertical gap (``FADE_START``, ``FADE_WIDTH``)."""
-        inner = self.lips_inner
-        upper, lower = inner_lip_pairs(inner)
-        gap = float(np.mean(shape[lower, 1] - shape[upper, 1]))
+        upper, lower = self._lip_pairs()
+        gap = float((shape[lower, 1] - shape[upper, 1]).mean())
         face_height = float(self.anchors[1, 1] - self.anchors[0, 1])
-        return float(np.clip((gap / face_height - FADE_START) / FADE_WIDTH, 0.0, 1.0))
+        # Python's min and max on floats: this runs for every rendered frame, and NumPy's clip on
+        # a scalar costs more than the rest of the function.
+        return min(max((gap / face_height - FADE_START) / FADE_WIDTH, 0.0), 1.0)
+
+    def _lip_pairs(self) -> tuple[np.ndarray, np.ndarray]:
+        """The inner lips' facing points (upper, lower) as index arrays, computed once."""
+        pairs = self.__dict__.get("_pairs")
+        if pairs is None or pairs[0] is not self.lips_inner:
+            upper, lower = inner_lip_pairs(self.lips_inner)
+            pairs = self.__dict__["_pairs"] = (self.lips_inner, np.asarray(upper), np.asarray(lower))
+        return pairs[1], pairs[2]
 
     def anchor_points(self, shape: np.ndarray) -> np.ndarray:
         """The upper and lower rows' virtual vertices for a model-frame shape: ndarray of shape (2, 2)."""
@@ -118,13 +128,24 @@ class StaticTeeth:
         offset = transform[:, 2] - np.asarray(origin, float)
         layer = np.empty((height, width, 3), np.float32)
         layer[:] = self.cavity
-        for sprite, displacement in zip(self.sprites, self.anchor_points(shape) - self.anchors, strict=True):
+        colours, alphas = self._split_sprites()
+        for colour, alpha, displacement in zip(colours, alphas, self.anchor_points(shape) - self.anchors, strict=True):
             # The sprite moved by its displacement in the model frame, then into the box.
             moved = np.column_stack([linear, offset + linear @ displacement])
-            placed = cv2.warpAffine(sprite, moved, (width, height), flags=cv2.INTER_LINEAR)
-            alpha = np.ascontiguousarray(placed[..., 3])
-            layer = cv2.blendLinear(np.ascontiguousarray(placed[..., :3]), layer, alpha, 1 - alpha)
+            placed = cv2.warpAffine(colour, moved, (width, height), flags=cv2.INTER_LINEAR)
+            weight = cv2.warpAffine(alpha, moved, (width, height), flags=cv2.INTER_LINEAR)
+            layer = cv2.blendLinear(placed, layer, weight, 1 - weight)
         return layer
+
+    def _split_sprites(self) -> tuple[np.ndarray, np.ndarray]:
+        """The sprites' colour (2, h, w, 3) and alpha (2, h, w) as contiguous arrays, made once:
+        OpenCV takes them as they are, where views of the RGBA sprites cost a copy per frame."""
+        split = self.__dict__.get("_split")
+        if split is None or split[0] is not self.sprites:
+            colour = np.ascontiguousarray(self.sprites[..., :3])
+            alpha = np.ascontiguousarray(self.sprites[..., 3])
+            split = self.__dict__["_split"] = (self.sprites, colour, alpha)
+        return split[1], split[2]
 
     def paint(self, canvas: np.ndarray, shape: np.ndarray, placement: np.ndarray) -> None:
         """Draw the mouth interior for ``shape`` (model frame) into ``canvas`` (float32, in place),
@@ -132,17 +153,19 @@ class StaticTeeth:
         opacity = self.opacity(shape)
         if opacity <= 0:
             return
-        mouth = apply(placement, shape[self.lips_inner])
-        x0, y0 = np.floor(mouth.min(0)).astype(int) - 2
-        x1, y1 = np.ceil(mouth.max(0)).astype(int) + 3
+        mouth = shape[self.lips_inner] @ placement[:, :2].T + placement[:, 2]
+        # Scalars from Python's math, as in geometry.mesh_box: this runs for every open mouth.
+        (low_x, low_y), (high_x, high_y) = mouth.min(0).tolist(), mouth.max(0).tolist()
         height, width = canvas.shape[:2]
-        x0, y0, x1, y1 = max(x0, 0), max(y0, 0), min(x1, width), min(y1, height)
+        x0, y0 = max(math.floor(low_x) - 2, 0), max(math.floor(low_y) - 2, 0)
+        x1, y1 = min(math.ceil(high_x) + 3, width), min(math.ceil(high_y) + 3, height)
         if x1 <= x0 or y1 <= y0:
             return
         layer = self._layer(shape, placement, (x1 - x0, y1 - y0), (x0, y0))
         mask = np.zeros((y1 - y0, x1 - x0), np.uint8)
         cv2.fillPoly(mask, [np.round((mouth - [x0, y0]) * 16).astype(np.int32)], 255, cv2.LINE_AA, shift=4)
-        alpha = mask.astype(np.float32) * np.float32(opacity / 255)
+        alpha = mask.astype(np.float32)
+        alpha *= opacity / 255
         region = canvas[y0:y1, x0:x1]
         region[...] = cv2.blendLinear(layer, region, alpha, 1 - alpha)
 
