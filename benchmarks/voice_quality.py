@@ -1,11 +1,13 @@
 """What a viewer gets from a voice, against the actor's own recordings of the same sentences.
 
     .venv/bin/python benchmarks/voice_quality.py [--voice var/voices/default] [--corpus var/corpus/default]
-        [--per-emotion 10] [--json var/bench/voice_quality.json]
+        [--per-emotion 10] [--takes 3] [--json var/bench/voice_quality.json]
 
 Sentences that are not in the corpus (``--per-emotion`` per emotion) are recorded by the default
 actor and synthesized by the voice with and without GV, from the same festival timing, so the
-three clips of a sentence are frame for frame comparable. Every clip is rendered and measured by
+three clips of a sentence are frame for frame comparable. The actor's head motion and blinks are
+random, so each sentence is recorded ``--takes`` times with other seeds and the recordings'
+per-emotion figures are the mean over the takes. Every clip is rendered and measured by
 an instrument that is not the model: dlib's 68 points on the rendered frames
 (``synthesis.face_measures``). Reported:
 
@@ -44,6 +46,14 @@ def main() -> None:
     parser.add_argument("--corpus", type=Path, default=ROOT / "var" / "corpus" / "default")
     parser.add_argument("--per-emotion", type=int, default=10, help="unseen sentences per emotion (default 10)")
     parser.add_argument("--seed", type=int, default=11, help="the new recordings' head motion and blinks")
+    parser.add_argument(
+        "--takes",
+        type=int,
+        default=3,
+        help="recordings of each sentence (seeds SEED, SEED+1, ...): the actor's sway and blinks are random, "
+        "so one take's spreads vary by about 15%% from seed to seed; the per-emotion figures use their mean "
+        "(default 3; the lip gaps and the recognition use the first take)",
+    )
     parser.add_argument("--json", type=Path, default=ROOT / "var" / "bench" / "voice_quality.json")
     parser.add_argument(
         "--timing",
@@ -101,19 +111,28 @@ def main() -> None:
     needed = args.per_emotion * len(EMOTIONS)
     if len(unseen) < needed:
         raise SystemExit(f"only {len(unseen)} sentences are not in the corpus; ask for fewer with --per-emotion")
+    if args.takes < 1:
+        raise SystemExit(f"--takes {args.takes}: record each sentence at least once")
     renderer = ActorRenderer(size)
-    rng = np.random.default_rng(args.seed)
-    clips = []  # one dict per (sentence, emotion): per system its measures, phones and features
-    for k, text in enumerate(unseen[:needed]):
-        emotion = EMOTIONS[k % len(EMOTIONS)]
-        weights = np.eye(len(EMOTIONS))[EMOTIONS.index(emotion)]
-        script = speech_script(text, weights, corpus.fps, size, rng)
-        recorded = (
+    take_rngs = [np.random.default_rng(args.seed + take) for take in range(args.takes)]
+
+    def recording(script):
+        """The actor's frames of one take of a sentence (a generator)."""
+        return (
             renderer.render(
                 FrameControls(script.visemes[i], script.emotion[i], float(script.blink[i]), script.pose[i])
             )[0]
             for i in range(script.n_frames)
         )
+
+    clips = []  # one dict per (sentence, emotion): per system its measures, phones and features
+    for k, text in enumerate(unseen[:needed]):
+        emotion = EMOTIONS[k % len(EMOTIONS)]
+        weights = np.eye(len(EMOTIONS))[EMOTIONS.index(emotion)]
+        scripts = [speech_script(text, weights, corpus.fps, size, rng) for rng in take_rngs]
+
+        script = scripts[0]
+        recorded = recording(script)
         entry = {"text": text, "emotion": emotion, "systems": {}}
         sources = {"recorded": (recorded, script.phones, script.n_frames)}
         for system, gv in (("gv", True), ("no-gv", False)):
@@ -136,6 +155,10 @@ def main() -> None:
                 "labiodental": phone_frames(phones, corpus.fps, n_frames, LABIODENTALS),
                 "silence": silence_frames(phones, corpus.fps, n_frames),
             }
+        # The other takes: the same sentence and timing, other head motion and blinks.
+        entry["recorded_takes"] = [entry["systems"]["recorded"]["measures"]] + [
+            FaceMeasures.from_points(detect_clip(recording(other), detector)) for other in scripts[1:]
+        ]
         clips.append(entry)
         print(f"  {k + 1}/{needed} {emotion:8s} {text[:50]}", flush=True)
 
@@ -144,6 +167,7 @@ def main() -> None:
         "machine": describe(),
         "voice": str(args.voice),
         "timing": args.timing,
+        "takes": args.takes,
         "clips": len(clips),
         "size": size,
         "missed_frames": {},
@@ -169,8 +193,19 @@ def main() -> None:
         print(f"  {where:12s}" + "".join(f"{row[s]:10.2f}" for s in SYSTEMS))
 
     # Per emotion: motion and expression, synthesized over recorded.
-    def per_clip(system, emotion, statistic):
-        values = [statistic(c["systems"][system]["measures"]) for c in clips if c["emotion"] == emotion]
+    def per_clip(system, emotion, statistic, take=None):
+        """The statistic's mean over the emotion's clips; for the recordings, each clip's mean over
+        its takes (or one take's)."""
+        values = []
+        for c in clips:
+            if c["emotion"] != emotion:
+                continue
+            if system != "recorded":
+                values.append(statistic(c["systems"][system]["measures"]))
+            elif take is None:
+                values.append(np.nanmean([statistic(m) for m in c["recorded_takes"]]))
+            else:
+                values.append(statistic(c["recorded_takes"][take]))
         return float(np.nanmean(values))
 
     statistics = {
@@ -183,7 +218,10 @@ def main() -> None:
         "corner_height": lambda m: np.nanmean(m.corner_height),
         "mouth_range": lambda m: np.nanpercentile(m.lip_gap, 95) - np.nanpercentile(m.lip_gap, 5),
     }
-    print("\nper emotion, synthesized / recorded (GV; no GV in brackets):")
+    print(
+        f"\nper emotion, synthesized / recorded (GV; no GV in brackets; recorded: the mean over {args.takes} "
+        f"take{'s' if args.takes > 1 else ''} of each sentence):"
+    )
     print(f"  {'emotion':8s}" + "".join(f"{name:>14s}" for name in statistics))
     for emotion in EMOTIONS:
         row = {}
@@ -195,6 +233,18 @@ def main() -> None:
             values = row[name]
             cells.append(f"{values['gv'] / values['recorded']:.2f} ({values['no-gv'] / values['recorded']:.2f})")
         print(f"  {emotion:8s}" + "".join(f"{cell:>14s}" for cell in cells))
+    if args.takes > 1:
+        # How far one take alone would move the ratios: the reference's own sampling spread.
+        report["single_take_ratios"] = {}
+        print("  GV over one take alone, lowest-highest over the takes:")
+        for emotion in EMOTIONS:
+            spans = {}
+            for name, statistic in statistics.items():
+                gv_value = report["per_emotion"][emotion][name]["gv"]
+                ratios = [gv_value / per_clip("recorded", emotion, statistic, take) for take in range(args.takes)]
+                spans[name] = [float(min(ratios)), float(max(ratios))]
+            report["single_take_ratios"][emotion] = spans
+            print(f"  {emotion:8s}" + "".join(f"{f'{lo:.2f}-{hi:.2f}':>14s}" for lo, hi in spans.values()))
     # The instrument's floor: the same spreads on the corpus's blink clip, whose head is still.
     still = next((c for c in corpus.index["clips"] if c["kind"] == "blink"), None)
     if still is not None:
