@@ -24,6 +24,12 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
+# The reference workload's time on a quiet hour of this machine: the top of the 0.040-0.056 s that
+# the issues quote (issue 18). On a slower hour the real-time factor is also given scaled by
+# QUIET_REFERENCE / reference, an approximation (the workload is single-threaded, `say` uses both
+# cores and ffmpeg), printed beside the measured figure, never instead of it.
+QUIET_REFERENCE_SECONDS = 0.056
+
 TEXT = (
     "The old lighthouse keeper climbed the winding stairs every evening, lit the great lamp, and watched the "
     "ships pass safely through the narrow channel until the morning light returned over the quiet harbour."
@@ -67,12 +73,18 @@ def main() -> None:
         f"date: {datetime.date.today()}  machine: {describe()}  voice: {args.voice} ({synthesizer.voice.aam.kind} AAM, "
         f"speech by {args.speech or default_engine(synthesizer.voice)})"
     )
-    print(f"start-up (imports + loading the voice): {startup:.2f} s; reference workload {reference_seconds():.3f} s")
+    reference = reference_seconds()
+    print(f"start-up (imports + loading the voice): {startup:.2f} s; reference workload {reference:.3f} s")
     print(f"sentence: {seconds:.1f} s, {result.n_frames} frames at 256x256, {result.fps:g} fps")
     print(
         f"text -> MP4: best {best:.3f} s of {args.repeats}, median {median:.3f} s (best run: generation "
         f"{generate:.3f} s, render + encode {render:.3f} s); real-time factor {best / seconds:.3f}"
     )
+    if reference > QUIET_REFERENCE_SECONDS:
+        print(
+            f"a slow hour (reference {reference:.3f} s against {QUIET_REFERENCE_SECONDS} s): real-time factor scaled "
+            f"to the quiet machine {best / seconds * QUIET_REFERENCE_SECONDS / reference:.3f}"
+        )
 
 
 if __name__ == "__main__":
