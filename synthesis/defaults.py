@@ -5,8 +5,12 @@ from __future__ import annotations
 import os
 from collections.abc import Callable
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from synthesis.progress import Progress
+
+if TYPE_CHECKING:
+    from synthesis.voice import Voice
 
 VAR_DIR = Path(os.environ.get("VTTS_VAR_DIR", Path(__file__).resolve().parents[1] / "var"))
 # 30 sentences per emotion (24 to train on, 6 held out): the voice's own speech of new sentences is
@@ -55,7 +59,7 @@ def ensure_default_voice(
 
     voice_dir = default_voice_dir(kind)
     if (voice_dir / "voice.json").is_file():
-        if _current(voice_dir):
+        if _current(voice_dir) is not None:
             return voice_dir
         # A cache written by an older version of this software (refused, or without the GV model,
         # the backdrop layers or the speech streams that every default voice now has): rebuild it.
@@ -80,21 +84,23 @@ def ensure_default_voice(
     # voice's when that one is built (manage.py demo_build builds it first), rather than training
     # them again (most of a voice's training time).
     shared = default_voice_dir(DEFAULT_AAM_KIND)
-    speech_from = shared if kind != DEFAULT_AAM_KIND and _current(shared) else None
+    # The shared voice as loaded by the check, so that it is read once.
+    speech_from = _current(shared) if kind != DEFAULT_AAM_KIND else None
     train_voice(corpus_dir, model_path, voice_dir, speech_from=speech_from, progress=training)
     return voice_dir
 
 
-def _current(voice_dir: Path) -> bool:
-    """Whether ``voice_dir`` holds a voice this version builds by default (the GV model, the
-    backdrop layers and the speech streams): an older cache is rebuilt, not reused."""
+def _current(voice_dir: Path) -> Voice | None:
+    """The voice in ``voice_dir`` if it is one this version builds by default (the GV model, the
+    backdrop layers and the speech streams), else None: an older cache is rebuilt, not reused."""
     from synthesis.errors import ModelFileError
     from synthesis.voice import load_voice
 
     if not (voice_dir / "voice.json").is_file():
-        return False
+        return None
     try:
         voice = load_voice(voice_dir)
     except ModelFileError:
-        return False
-    return voice.gv is not None and voice.aam.backdrop_layers is not None and voice.speech is not None
+        return None
+    current = voice.gv is not None and voice.aam.backdrop_layers is not None and voice.speech is not None
+    return voice if current else None

@@ -51,6 +51,7 @@ class Voice:
     info: dict = field(default_factory=dict)
     gv: GlobalVariance | None = None  # of the AAM stream; None for a voice from before version 2
     speech: SpeechModel | None = None  # the acoustic streams; None for a video-only voice
+    directory: Path | None = None  # where it was loaded from or saved to; None for one only in memory
 
 
 def _stream_arrays(stream: CATStream, prefix: str) -> tuple[dict, dict]:
@@ -81,7 +82,8 @@ def _stream_from(arrays: dict, meta: dict, prefix: str) -> CATStream:
 
 
 def save_voice(voice: Voice, directory: Path) -> None:
-    """Write a voice directory atomically (a temporary directory beside it, then a rename)."""
+    """Write a voice directory atomically (a temporary directory beside it, then a rename); the
+    voice then knows it as its ``directory``."""
     with staged_directory(Path(directory)) as temporary:
         save_model(voice.aam, temporary / "aam.npz")
         stream_arrays, stream_meta = _stream_arrays(voice.stream, "aam")
@@ -114,6 +116,7 @@ def save_voice(voice: Voice, directory: Path) -> None:
             "info": voice.info,
         }
         (temporary / "voice.json").write_text(json.dumps(meta, indent=1) + "\n")
+    voice.directory = Path(directory)
 
 
 def _gv_arrays(model: GlobalVariance, prefix: str) -> dict[str, np.ndarray]:
@@ -186,7 +189,7 @@ def load_voice(directory: Path) -> Voice:
     ):
         raise ModelFileError(f"{directory / 'cat.npz'}: its global-variance model does not fit the voice: retrain it")
     info = dict(meta.get("info") or {})
-    return Voice(aam, stream, duration, tuple(meta["inventory"]), float(meta["fps"]), info, gv, speech)
+    return Voice(aam, stream, duration, tuple(meta["inventory"]), float(meta["fps"]), info, gv, speech, directory)
 
 
 def check_voice_meta(meta: dict, source: Path) -> None:
@@ -644,7 +647,8 @@ def train_voice(
         "speech": "festival" if corpus.index.get("speech", "").startswith("festival") else "espeak",
     }
     if source is not None:
-        info["speech_from"] = str(speech_from) if not isinstance(speech_from, Voice) else source.info.get("corpus")
+        # The voice the streams came from, by its directory (None for a voice never saved).
+        info["speech_from"] = str(source.directory) if source.directory is not None else None
     voice = Voice(aam, stream, duration, data.inventory, corpus.fps, info, gv, speech)
     save_voice(voice, output)
     return voice

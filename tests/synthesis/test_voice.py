@@ -540,6 +540,9 @@ def test_voices_of_one_corpus_share_their_speech_streams(small_corpus, small_voi
         Synthesizer(tmp_path / "shared").synthesize(text, {"sad": 1.0}).audio,
         Synthesizer(tmp_path / "own").synthesize(text, {"sad": 1.0}).audio,
     )
+    # Given as a loaded voice rather than a path, the source is still named by its directory.
+    again = train_voice(corpus_dir, aam, tmp_path / "again", speech_from=load_voice(small_voice))
+    assert again.info["speech_from"] == str(small_voice) and again.directory == tmp_path / "again"
 
 
 def test_speech_is_shared_only_between_voices_that_can_share_it(small_corpus, small_voice, tmp_path):
