@@ -67,8 +67,16 @@ def _start_sound(result, wav: Path, out: Path) -> Future:
 
 
 def _mux(video: Path, sound: Path, out: Path) -> None:
-    """``video``'s H.264 stream and ``sound``'s AAC stream, both as they are, into a faststart MP4."""
-    _ffmpeg([video, sound], out, ["-map", "0:v", "-map", "1:a", "-c", "copy"])
+    """``video``'s H.264 stream and ``sound``'s AAC stream, both as they are, into a faststart MP4:
+    joined in this process (``synthesis.mp4join``: the same packets and timestamps as ffmpeg's
+    stream copy, without a process's start at the end of every clip), by ffmpeg for files the
+    joiner does not take apart."""
+    from synthesis.mp4join import Unsupported, join
+
+    try:
+        join(video, sound, out)
+    except Unsupported:
+        _ffmpeg([video, sound], out, ["-map", "0:v", "-map", "1:a", "-c", "copy"])
 
 
 def _encode_m4a(wav: Path, out: Path) -> None:
