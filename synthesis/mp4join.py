@@ -95,7 +95,6 @@ class _Track:
     timescale: int
     samples: list[bytes]
     times: list[int]  # decode time of each sample, in the track's time scale
-    media_duration: int
 
     @classmethod
     def read(cls, path: Path) -> tuple[_Track, _Box, _Box]:
@@ -112,7 +111,7 @@ class _Track:
         trak = traks[0]
         stbl = trak.find(b"mdia", b"minf", b"stbl")
         _, mdhd = _full_box(trak.find(b"mdia", b"mdhd"))
-        timescale, media_duration = struct.unpack_from(">II", mdhd, 8)
+        (timescale,) = struct.unpack_from(">I", mdhd, 8)
         sizes = _sample_sizes(stbl.child(b"stsz"))
         offsets = _sample_offsets(stbl, sizes)
         samples = [data[o : o + s] for o, s in zip(offsets, sizes, strict=True)]
@@ -120,7 +119,7 @@ class _Track:
             raise Unsupported(f"{path}: samples beyond the end of the file")
         times = _decode_times(stbl.child(b"stts"), len(sizes))
         ftyp = next(b for b in top if b.kind == b"ftyp")
-        return cls(trak, timescale, samples, times, media_duration), moov, ftyp
+        return cls(trak, timescale, samples, times), moov, ftyp
 
 
 def _sample_sizes(stsz: _Box) -> list[int]:
@@ -171,10 +170,6 @@ def _decode_times(stts: _Box, count: int) -> list[int]:
     if len(times) != count:
         raise Unsupported("the time table and the sample table disagree")
     return times
-
-
-def _to_movie(value: int, timescale: int) -> int:
-    return int(round(value * MOVIE_TIMESCALE / timescale))
 
 
 def _retimed_trak(track: _Track, track_id: int, movie_scale_of_file: int, chunks: list[tuple[int, int]]) -> _Box:
@@ -257,7 +252,9 @@ def join(video: Path, sound: Path, out: Path) -> None:
     ]
     _, mvhd = _full_box(picture_moov.child(b"mvhd"))
     created, modified = struct.unpack_from(">II", mvhd)
-    duration = max(_to_movie(t.media_duration, t.timescale) for t in tracks)
+    # The movie lasts as long as its longest track as presented (the tracks' headers, edits
+    # applied), not as its media: the sound's media holds the encoder's priming samples.
+    duration = max(struct.unpack_from(">I", _full_box(trak.child(b"tkhd"))[1], 16)[0] for trak in traks)
     movie_header = bytearray(mvhd)
     struct.pack_into(">IIII", movie_header, 0, created, modified, MOVIE_TIMESCALE, duration)
     struct.pack_into(">I", movie_header, len(movie_header) - 4, len(tracks) + 1)  # next track number

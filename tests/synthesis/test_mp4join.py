@@ -36,6 +36,14 @@ def packets(path) -> list[str]:
     return [line for line in run.stdout.splitlines() if not line.startswith("#")]
 
 
+def movie_seconds(path) -> float:
+    """The movie header's duration (mvhd, version 0)."""
+    data = path.read_bytes()
+    at = data.index(b"mvhd")
+    timescale, duration = struct.unpack_from(">II", data, at + 16)
+    return duration / timescale
+
+
 def top_boxes(path) -> list[bytes]:
     data, kinds, offset = path.read_bytes(), [], 0
     while offset < len(data):
@@ -70,6 +78,8 @@ def test_the_join_has_ffmpegs_packets_and_timestamps(streams, tmp_path):
     output._ffmpeg([video, sound], theirs, ["-map", "0:v", "-map", "1:a", "-c", "copy"])
     assert packets(ours) == packets(theirs)
     assert probe(ours) == probe(theirs)
+    # The movie as long as its longest track as presented, not the sound's media with its priming.
+    assert movie_seconds(ours) == pytest.approx(movie_seconds(theirs), abs=1e-3)
     # faststart: the movie box before the media data
     assert top_boxes(ours) == [b"ftyp", b"moov", b"mdat"]
 
