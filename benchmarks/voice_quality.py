@@ -130,7 +130,6 @@ def main() -> None:
         emotion = EMOTIONS[k % len(EMOTIONS)]
         weights = np.eye(len(EMOTIONS))[EMOTIONS.index(emotion)]
         scripts = [speech_script(text, weights, corpus.fps, size, rng) for rng in take_rngs]
-
         script = scripts[0]
         recorded = recording(script)
         entry = {"text": text, "emotion": emotion, "systems": {}}
