@@ -120,11 +120,19 @@ def save_voice(voice: Voice, directory: Path) -> None:
 
 
 def _gv_arrays(model: GlobalVariance, prefix: str) -> dict[str, np.ndarray]:
-    return {f"{prefix}_cluster_log_means": model.cluster_log_means, f"{prefix}_log_variances": model.log_variances}
+    arrays = {f"{prefix}_cluster_log_means": model.cluster_log_means, f"{prefix}_log_variances": model.log_variances}
+    if model.whole_utterance is not None:
+        arrays[f"{prefix}_whole_utterance"] = model.whole_utterance
+    return arrays
 
 
 def _gv_from(arrays: dict, prefix: str) -> GlobalVariance:
-    return GlobalVariance(arrays[f"{prefix}_cluster_log_means"], arrays[f"{prefix}_log_variances"])
+    # A voice from before the whole-utterance dimensions has none: all over the speech frames.
+    whole = arrays.get(f"{prefix}_whole_utterance")
+    model = GlobalVariance(arrays[f"{prefix}_cluster_log_means"], arrays[f"{prefix}_log_variances"])
+    if whole is not None:
+        model.whole_utterance = np.asarray(whole, bool)
+    return model
 
 
 def _speech_layout() -> dict:
@@ -185,6 +193,7 @@ def load_voice(directory: Path) -> Voice:
     if gv is not None and (
         gv.cluster_log_means.shape != (stream.n_clusters, aam.n_modes)
         or gv.log_variances.shape != (aam.n_modes,)
+        or (gv.whole_utterance is not None and gv.whole_utterance.shape != (aam.n_modes,))
         or not (np.all(np.isfinite(gv.cluster_log_means)) and np.all(gv.log_variances > 0))
     ):
         raise ModelFileError(f"{directory / 'cat.npz'}: its global-variance model does not fit the voice: retrain it")
@@ -620,7 +629,8 @@ def train_voice(
         )
     boundaries = align_states(data, realign, mdl_factor=mdl_factor, progress=tick)
     stream, duration, _ = train_streams(data, mdl_factor=mdl_factor, progress=tick, boundaries=boundaries)
-    gv = fit_global_variance(stream, data)
+    # The head's pose sways through pauses as through speech: its GV is taken over every frame.
+    gv = fit_global_variance(stream, data, np.array([name.startswith("pose") for name in aam.mode_names_]))
     speech = None
     if learn_speech:
         speech = train_speech(data, boundaries, progress=tick)

@@ -169,15 +169,26 @@ def generate_trajectory(
     plain = mlpg(means, variances)
     if gv is None:
         return plain, plan.phone_frames
-    static = mlpg_gv(
-        means,
-        variances,
-        gv.log_mean(lam),
-        gv.log_variances,
-        modelled=gv.modelled,
-        gv_frames=plan.speech(),
-        start=plain,
-    )
+    static = plain.copy()
+    count = plain.shape[1]
+    whole = np.zeros(count, bool) if gv.whole_utterance is None else gv.whole_utterance
+    target = gv.log_mean(lam)
+    # The dimensions are independent in GV generation: the speech-framed ones and the whole-utterance
+    # ones (the head's pose) are generated apart, each over its own frames, each from its own
+    # columns of the observations (one block of D per window: static, delta, ...).
+    for group, frames in ((~whole, plan.speech()), (whole, None)):
+        dims = np.flatnonzero(group & gv.modelled)
+        if not len(dims):
+            continue
+        columns = np.concatenate([block * count + dims for block in range(means.shape[1] // count)])
+        static[:, dims] = mlpg_gv(
+            means[:, columns],
+            variances[:, columns],
+            target[dims],
+            gv.log_variances[dims],
+            gv_frames=frames,
+            start=plain[:, dims],
+        )
     if constrain is not None:
         static = constrain(plain, static)
     return static, plan.phone_frames

@@ -91,10 +91,15 @@ class GlobalVariance:
         The log GV's mean is ``lambda @ cluster_log_means`` (eq. 11, as for state means).
     log_variances : ndarray of shape (D,)
         Spread of the log GV across utterances of one emotion (pooled, floored).
+    whole_utterance : ndarray of shape (D,) of bool, optional
+        The dimensions whose GV is taken over every frame, pauses included (the head's pose: a
+        head sways through a pause as through speech, where the lips rest); the others over the
+        speech frames only. None: every dimension over the speech frames (voices before it).
     """
 
     cluster_log_means: np.ndarray
     log_variances: np.ndarray
+    whole_utterance: np.ndarray | None = None
 
     @property
     def modelled(self) -> np.ndarray:

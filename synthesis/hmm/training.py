@@ -378,17 +378,27 @@ def _speech_frames(data: TrainingData) -> dict[str, np.ndarray]:
     return speech
 
 
-def fit_global_variance(stream: CATStream, data: TrainingData) -> GlobalVariance:
+def fit_global_variance(
+    stream: CATStream, data: TrainingData, whole_utterance: np.ndarray | None = None
+) -> GlobalVariance:
     """The stream's GV model from every training sentence's static parameters over its speech
     frames (pauses left out, as generation takes it: ``gv.speech_frames``), in the trained CAT
-    weights."""
+    weights; the ``whole_utterance`` dimensions (D,) of bool over every frame instead."""
     emotion_of = _emotion_of(data)
     clips = [clip for clip in data.observations if clip in emotion_of]
     speech = _speech_frames(data)
     dims = next(iter(data.observations.values())).shape[1] // 2
     trajectories = [data.observations[clip][:, :dims] for clip in clips]
     emotions = np.array([emotion_of[c] for c in clips])
-    return GlobalVariance.fit(trajectories, emotions, stream.weights_, [speech[c] for c in clips])
+    model = GlobalVariance.fit(trajectories, emotions, stream.weights_, [speech[c] for c in clips])
+    if whole_utterance is None or not np.any(whole_utterance):
+        return model
+    whole = np.asarray(whole_utterance, bool)
+    everywhere = GlobalVariance.fit(trajectories, emotions, stream.weights_)
+    model.cluster_log_means[:, whole] = everywhere.cluster_log_means[:, whole]
+    model.log_variances[whole] = everywhere.log_variances[whole]
+    model.whole_utterance = whole
+    return model
 
 
 def _realign(stream: CATStream, data: TrainingData) -> list[np.ndarray]:

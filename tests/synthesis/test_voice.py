@@ -71,7 +71,8 @@ def test_generation_with_gv_reaches_each_emotions_global_variance(small_voice):
     """Every modelled dimension's variance comes nearer the GV model's target for the expression
     than plain MLPG's (whose variance is off either way: the small voice's few sentences are
     shorter than this one), and the typical one within 5% (a dimension whose states' means disagree
-    with the target can hold it off: the exact 5% is tested on synthetic input in test_gv)."""
+    with the target can hold it off: the exact 5% is tested on synthetic input in test_gv). The
+    head's pose takes its GV over every frame, the rest over the speech frames."""
     from synthesis.frontend.analysis import analyse
     from synthesis.frontend.labels import PAUSE
     from synthesis.hmm.generation import expression_lambda, generate_trajectory, phone_frames_from_times
@@ -79,10 +80,16 @@ def test_generation_with_gv_reaches_each_emotions_global_variance(small_voice):
 
     voice = load_voice(small_voice)
     assert voice.gv.cluster_log_means.shape == (7, voice.aam.n_modes)
+    whole = voice.gv.whole_utterance
+    assert list(whole) == [name.startswith("pose") for name in voice.aam.mode_names_] and whole.sum() == 2
     utterance = analyse("Please put the empty bottles back in the kitchen.", lead_in=0.2)
     frames = phone_frames_from_times(utterance.phones, utterance.duration)
     speech = speech_frames(frames, [c.phone == PAUSE for c in utterance.contexts])  # where GV is taken
     assert 0 < speech.sum() < len(speech)
+
+    def variance(trajectory):  # each dimension's over the frames its GV is taken over
+        return np.where(whole, global_variance(trajectory), global_variance(trajectory, speech))
+
     for emotion in ("angry", "sad"):
         lam = expression_lambda(np.eye(6)[EMOTIONS.index(emotion)], voice.stream.weights_)
         args = (voice.stream, voice.duration, voice.inventory, utterance.contexts, frames, lam)
@@ -91,8 +98,8 @@ def test_generation_with_gv_reaches_each_emotions_global_variance(small_voice):
         target = np.exp(voice.gv.log_mean(lam))
         moving = voice.gv.modelled & (target > 1e-3)  # held to a GV, and moving within a sentence at all
         assert moving.sum() >= voice.aam.n_modes - 3
-        ratio = global_variance(with_gv, speech)[moving] / target[moving]
-        plain_ratio = global_variance(plain, speech)[moving] / target[moving]
+        ratio = variance(with_gv)[moving] / target[moving]
+        plain_ratio = variance(plain)[moving] / target[moving]
         assert np.all(np.abs(np.log(ratio)) <= np.abs(np.log(plain_ratio)) + 1e-9), (ratio, plain_ratio)
         assert abs(np.median(ratio) - 1) < 0.05, ratio
         assert np.median(np.abs(np.log(plain_ratio))) > 0.1  # MLPG alone is off (either way)
@@ -122,6 +129,41 @@ def test_a_voice_from_before_gv_loads_and_generates_plain_mlpg(small_voice, tmp_
     (old / "voice.json").write_text(json.dumps(meta))
     with pytest.raises(ModelFileError, match=r"cat\.npz"):
         load_voice(old)
+
+
+def test_a_voice_from_before_whole_utterance_gv_takes_every_dimension_over_speech(small_voice, tmp_path, monkeypatch):
+    """Without the whole-utterance flags (voices trained before them) every dimension's GV is over
+    the speech frames in one pass, as then; with them, a second pass takes the pose over every
+    frame; flags of the wrong size are refused."""
+    import synthesis.hmm.generation as generation
+
+    older = tmp_path / "older"
+    older.mkdir()
+    for name in ("aam.npz", "voice.json"):
+        (older / name).write_bytes((small_voice / name).read_bytes())
+    with np.load(small_voice / "cat.npz") as data:
+        arrays = {k: data[k] for k in data.files}
+    np.savez(older / "cat.npz", **{k: v for k, v in arrays.items() if k != "gv_whole_utterance"})
+    assert load_voice(older).gv.whole_utterance is None
+    passes = []  # per mlpg_gv call: (how many dimensions, over the speech frames only)
+    original = generation.mlpg_gv
+
+    def recording(*args, **kwargs):
+        passes.append((kwargs["start"].shape[1], kwargs["gv_frames"] is not None))
+        return original(*args, **kwargs)
+
+    monkeypatch.setattr(generation, "mlpg_gv", recording)
+    text, festival = "Five brave violinists.", {"speech": False, "engine": "festival"}
+    Synthesizer(older).synthesize(text, {"angry": 1.0}, **festival)
+    gv = load_voice(older).gv
+    assert passes == [(gv.modelled.sum(), True)]
+    passes.clear()
+    Synthesizer(small_voice).synthesize(text, {"angry": 1.0}, **festival)
+    pose = (gv.modelled & load_voice(small_voice).gv.whole_utterance).sum()
+    assert pose == 2 and passes == [(gv.modelled.sum() - pose, True), (pose, False)]
+    np.savez(older / "cat.npz", **{**arrays, "gv_whole_utterance": np.ones(3, bool)})
+    with pytest.raises(ModelFileError, match="global-variance"):
+        load_voice(older)
 
 
 def video_only_copy(voice, directory):
