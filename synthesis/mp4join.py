@@ -15,7 +15,6 @@ caller falls back to ffmpeg (``synthesis.output._mux``).
 
 from __future__ import annotations
 
-import math
 import struct
 from dataclasses import dataclass
 from pathlib import Path
@@ -80,11 +79,11 @@ def _parse(data: bytes, start: int, end: int, containers: set[bytes]) -> list[_B
     return boxes
 
 
-def _full_box(box: _Box) -> tuple[int, bytes]:
-    """A full box's version and the payload after its version and flags (version 0 only)."""
+def _full_box(box: _Box) -> bytes:
+    """A full box's payload after its version and flags (version 0 only: 32-bit fields)."""
     if box.payload[0] != 0:
         raise Unsupported(f"{box.kind.decode()} version {box.payload[0]}")
-    return 0, box.payload[4:]
+    return box.payload[4:]
 
 
 @dataclass
@@ -110,7 +109,7 @@ class _Track:
             raise Unsupported(f"{path}: {len(traks)} tracks")
         trak = traks[0]
         stbl = trak.find(b"mdia", b"minf", b"stbl")
-        _, mdhd = _full_box(trak.find(b"mdia", b"mdhd"))
+        mdhd = _full_box(trak.find(b"mdia", b"mdhd"))
         (timescale,) = struct.unpack_from(">I", mdhd, 8)
         sizes = _sample_sizes(stbl.child(b"stsz"))
         offsets = _sample_offsets(stbl, sizes)
@@ -123,7 +122,7 @@ class _Track:
 
 
 def _sample_sizes(stsz: _Box) -> list[int]:
-    _, body = _full_box(stsz)
+    body = _full_box(stsz)
     size, count = struct.unpack_from(">II", body, 0)
     return [size] * count if size else list(struct.unpack_from(f">{count}I", body, 8))
 
@@ -132,14 +131,14 @@ def _sample_offsets(stbl: _Box, sizes: list[int]) -> list[int]:
     """Every sample's position in the file, from the chunk offsets and samples per chunk."""
     kinds = [c.kind for c in stbl.children]
     if b"stco" in kinds:
-        _, body = _full_box(stbl.child(b"stco"))
+        body = _full_box(stbl.child(b"stco"))
         chunks = list(struct.unpack_from(f">{struct.unpack_from('>I', body)[0]}I", body, 4))
     elif b"co64" in kinds:
-        _, body = _full_box(stbl.child(b"co64"))
+        body = _full_box(stbl.child(b"co64"))
         chunks = list(struct.unpack_from(f">{struct.unpack_from('>I', body)[0]}Q", body, 4))
     else:
         raise Unsupported("no chunk offsets")
-    _, body = _full_box(stbl.child(b"stsc"))
+    body = _full_box(stbl.child(b"stsc"))
     (entries,) = struct.unpack_from(">I", body)
     runs = [struct.unpack_from(">III", body, 4 + 12 * i)[:2] for i in range(entries)]
     offsets, sample = [], 0
@@ -159,7 +158,7 @@ def _sample_offsets(stbl: _Box, sizes: list[int]) -> list[int]:
 
 
 def _decode_times(stts: _Box, count: int) -> list[int]:
-    _, body = _full_box(stts)
+    body = _full_box(stts)
     (entries,) = struct.unpack_from(">I", body)
     times, now = [], 0
     for i in range(entries):
@@ -172,20 +171,20 @@ def _decode_times(stts: _Box, count: int) -> list[int]:
     return times
 
 
-def _retimed_trak(track: _Track, track_id: int, movie_scale_of_file: int, chunks: list[tuple[int, int]]) -> _Box:
+def _retimed_trak(track: _Track, track_id: int, movie_scale_of_file: int, chunks: list[tuple[int, int, int]]) -> _Box:
     """The track's box with its number, its durations in the movie's time scale and the new chunk
-    layout (``chunks``: (first sample, sample count) per chunk; offsets filled in later)."""
+    layout (``chunks``: (window, first sample, sample count) per chunk; offsets filled in later)."""
     children = []
     for box in track.trak.children:
         if box.kind == b"tkhd":
-            _, body = _full_box(box)
+            body = _full_box(box)
             created, modified, _, reserved, duration = struct.unpack_from(">IIIII", body)
             duration = int(round(duration * MOVIE_TIMESCALE / movie_scale_of_file))
             head = struct.pack(">IIIII", created, modified, track_id, reserved, duration)
             box = _Box(b"tkhd", box.payload[:4] + head + body[20:], None)
         elif box.kind == b"edts":
             elst = box.child(b"elst")
-            _, body = _full_box(elst)
+            body = _full_box(elst)
             (entries,) = struct.unpack_from(">I", body)
             edits = bytearray(body)
             for i in range(entries):
@@ -198,7 +197,7 @@ def _retimed_trak(track: _Track, track_id: int, movie_scale_of_file: int, chunks
     return _Box(b"trak", None, children)
 
 
-def _with_chunks(mdia: _Box, chunks: list[tuple[int, int]]) -> _Box:
+def _with_chunks(mdia: _Box, chunks: list[tuple[int, int, int]]) -> _Box:
     minf = mdia.child(b"minf")
     stbl = minf.child(b"stbl")
     table = []
@@ -207,7 +206,7 @@ def _with_chunks(mdia: _Box, chunks: list[tuple[int, int]]) -> _Box:
             continue
         if box.kind == b"stsc":
             runs = []  # (first chunk, samples per chunk), merged where the count repeats
-            for number, (_, count) in enumerate(chunks, start=1):
+            for number, (_, _, count) in enumerate(chunks, start=1):
                 if not runs or runs[-1][1] != count:
                     runs.append((number, count))
             body = struct.pack(">I", len(runs)) + b"".join(struct.pack(">III", first, n, 1) for first, n in runs)
@@ -219,12 +218,13 @@ def _with_chunks(mdia: _Box, chunks: list[tuple[int, int]]) -> _Box:
     return _Box(b"mdia", None, [minf if c.kind == b"minf" else c for c in mdia.children])
 
 
-def _chunking(track: _Track, seconds: float) -> list[tuple[int, int]]:
-    """(first sample, count) of each chunk: the samples whose decode time falls in each window."""
+def _chunking(track: _Track, seconds: float) -> list[tuple[int, int, int]]:
+    """(window, first sample, count) of each chunk: the samples whose decode time falls in each
+    window of ``seconds``."""
     chunks: dict[int, list[int]] = {}
     for index, time in enumerate(track.times):
         chunks.setdefault(int(time / track.timescale // seconds), []).append(index)
-    return [(members[0], len(members)) for _, members in sorted(chunks.items())]
+    return [(window, members[0], len(members)) for window, members in sorted(chunks.items())]
 
 
 def join(video: Path, sound: Path, out: Path) -> None:
@@ -242,7 +242,7 @@ def join(video: Path, sound: Path, out: Path) -> None:
     speech, speech_moov, _ = _Track.read(sound)
     scales = []
     for moov in (picture_moov, speech_moov):
-        _, body = _full_box(moov.child(b"mvhd"))
+        body = _full_box(moov.child(b"mvhd"))
         scales.append(struct.unpack_from(">I", body, 8)[0])
     tracks = [picture, speech]
     layouts = [_chunking(track, CHUNK_SECONDS) for track in tracks]
@@ -250,11 +250,11 @@ def join(video: Path, sound: Path, out: Path) -> None:
         _retimed_trak(track, number, scale, layout)
         for number, (track, scale, layout) in enumerate(zip(tracks, scales, layouts, strict=True), start=1)
     ]
-    _, mvhd = _full_box(picture_moov.child(b"mvhd"))
+    mvhd = _full_box(picture_moov.child(b"mvhd"))
     created, modified = struct.unpack_from(">II", mvhd)
     # The movie lasts as long as its longest track as presented (the tracks' headers, edits
     # applied), not as its media: the sound's media holds the encoder's priming samples.
-    duration = max(struct.unpack_from(">I", _full_box(trak.child(b"tkhd"))[1], 16)[0] for trak in traks)
+    duration = max(struct.unpack_from(">I", _full_box(trak.child(b"tkhd")), 16)[0] for trak in traks)
     movie_header = bytearray(mvhd)
     struct.pack_into(">IIII", movie_header, 0, created, modified, MOVIE_TIMESCALE, duration)
     struct.pack_into(">I", movie_header, len(movie_header) - 4, len(tracks) + 1)  # next track number
@@ -262,7 +262,7 @@ def join(video: Path, sound: Path, out: Path) -> None:
     moov = _Box(b"moov", None, [_Box(b"mvhd", b"\0\0\0\0" + bytes(movie_header), None), *traks, *extras])
     head = ftyp.to_bytes() + moov.to_bytes()  # its length is final: the offsets have their size
     # The media data: per window, the picture's chunk then the sound's.
-    order = _interleaved(tracks, layouts)
+    order = _interleaved(layouts)
     position = len(head) + 8
     offsets: list[list[int]] = [[] for _ in tracks]
     pieces = []
@@ -285,11 +285,9 @@ def join(video: Path, sound: Path, out: Path) -> None:
         handle.write(media)
 
 
-def _interleaved(tracks: list[_Track], layouts: list[list[tuple[int, int]]]) -> list[tuple[int, int, int, int]]:
+def _interleaved(layouts: list[list[tuple[int, int, int]]]) -> list[tuple[int, int, int, int]]:
     """The chunks of all tracks in the order they are written: (window, track, first sample,
     count), by window, the picture's chunk first."""
     return sorted(
-        (math.floor(track.times[first] / track.timescale / CHUNK_SECONDS), number, first, count)
-        for number, track in enumerate(tracks)
-        for first, count in layouts[number]
+        (window, number, first, count) for number, layout in enumerate(layouts) for window, first, count in layout
     )

@@ -129,10 +129,11 @@ def _gv_arrays(model: GlobalVariance, prefix: str) -> dict[str, np.ndarray]:
 def _gv_from(arrays: dict, prefix: str) -> GlobalVariance:
     # A voice from before the whole-utterance dimensions has none: all over the speech frames.
     whole = arrays.get(f"{prefix}_whole_utterance")
-    model = GlobalVariance(arrays[f"{prefix}_cluster_log_means"], arrays[f"{prefix}_log_variances"])
-    if whole is not None:
-        model.whole_utterance = np.asarray(whole, bool)
-    return model
+    return GlobalVariance(
+        arrays[f"{prefix}_cluster_log_means"],
+        arrays[f"{prefix}_log_variances"],
+        None if whole is None else np.asarray(whole, bool),
+    )
 
 
 def _speech_layout() -> dict:
@@ -630,7 +631,7 @@ def train_voice(
     boundaries = align_states(data, realign, mdl_factor=mdl_factor, progress=tick)
     stream, duration, _ = train_streams(data, mdl_factor=mdl_factor, progress=tick, boundaries=boundaries)
     # The head's pose sways through pauses as through speech: its GV is taken over every frame.
-    gv = fit_global_variance(stream, data, np.array([name.startswith("pose") for name in aam.mode_names_]))
+    gv = fit_global_variance(stream, data, np.isin(np.arange(aam.n_modes), aam.pose_modes))
     speech = None
     if learn_speech:
         speech = train_speech(data, boundaries, progress=tick)

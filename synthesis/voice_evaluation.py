@@ -29,7 +29,7 @@ BASELINE_POINTS = 10
 
 def pose_modes(voice: Voice) -> np.ndarray:
     """Indices of the AAM's head-pose parameters (none for a base model)."""
-    return np.array([i for i, name in enumerate(voice.aam.mode_names_) if name.startswith("pose")], int)
+    return voice.aam.pose_modes
 
 
 def shapes_of(voice: Voice, params: np.ndarray, pose_free: bool) -> np.ndarray:

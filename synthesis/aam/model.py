@@ -148,6 +148,11 @@ class AAM:
         self.backdrop_, self.head_layer_, self.head_alpha_ = layers.plate, layers.head, layers.alpha
 
     @property
+    def pose_modes(self) -> np.ndarray:
+        """Indices of the head-pose parameters (``pose1``, ``pose2``; none for ``base``): ndarray of int."""
+        return np.array([i for i, name in enumerate(self.mode_names_) if name.startswith("pose")], int)
+
+    @property
     def backdrop_layers(self) -> BackdropLayers | None:
         """The backdrop's layers, or None for a model from before them (its ``backdrop_`` is one
         still frame). Made once (it caches the layers per output size)."""

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import cv2
 import numpy as np
@@ -99,20 +100,18 @@ class StaticTeeth:
     def opacity(self, shape: np.ndarray) -> float:
         """How much of the teeth shows for a model-frame shape (V, 2): 0 to 1 with the inner
         lips' mean vertical gap (``FADE_START``, ``FADE_WIDTH``)."""
-        upper, lower = self._lip_pairs()
+        upper, lower = self._lip_pairs
         gap = float((shape[lower, 1] - shape[upper, 1]).mean())
         face_height = float(self.anchors[1, 1] - self.anchors[0, 1])
         # Python's min and max on floats: this runs for every rendered frame, and NumPy's clip on
         # a scalar costs more than the rest of the function.
         return min(max((gap / face_height - FADE_START) / FADE_WIDTH, 0.0), 1.0)
 
+    @cached_property
     def _lip_pairs(self) -> tuple[np.ndarray, np.ndarray]:
         """The inner lips' facing points (upper, lower) as index arrays, computed once."""
-        pairs = self.__dict__.get("_pairs")
-        if pairs is None or pairs[0] is not self.lips_inner:
-            upper, lower = inner_lip_pairs(self.lips_inner)
-            pairs = self.__dict__["_pairs"] = (self.lips_inner, np.asarray(upper), np.asarray(lower))
-        return pairs[1], pairs[2]
+        upper, lower = inner_lip_pairs(self.lips_inner)
+        return np.asarray(upper), np.asarray(lower)
 
     def anchor_points(self, shape: np.ndarray) -> np.ndarray:
         """The upper and lower rows' virtual vertices for a model-frame shape: ndarray of shape (2, 2)."""
@@ -128,7 +127,7 @@ class StaticTeeth:
         offset = transform[:, 2] - np.asarray(origin, float)
         layer = np.empty((height, width, 3), np.float32)
         layer[:] = self.cavity
-        colours, alphas = self._split_sprites()
+        colours, alphas = self._split_sprites
         for colour, alpha, displacement in zip(colours, alphas, self.anchor_points(shape) - self.anchors, strict=True):
             # The sprite moved by its displacement in the model frame, then into the box.
             moved = np.column_stack([linear, offset + linear @ displacement])
@@ -137,15 +136,11 @@ class StaticTeeth:
             layer = cv2.blendLinear(placed, layer, weight, 1 - weight)
         return layer
 
+    @cached_property
     def _split_sprites(self) -> tuple[np.ndarray, np.ndarray]:
         """The sprites' colour (2, h, w, 3) and alpha (2, h, w) as contiguous arrays, made once:
         OpenCV takes them as they are, where views of the RGBA sprites cost a copy per frame."""
-        split = self.__dict__.get("_split")
-        if split is None or split[0] is not self.sprites:
-            colour = np.ascontiguousarray(self.sprites[..., :3])
-            alpha = np.ascontiguousarray(self.sprites[..., 3])
-            split = self.__dict__["_split"] = (self.sprites, colour, alpha)
-        return split[1], split[2]
+        return np.ascontiguousarray(self.sprites[..., :3]), np.ascontiguousarray(self.sprites[..., 3])
 
     def paint(self, canvas: np.ndarray, shape: np.ndarray, placement: np.ndarray) -> None:
         """Draw the mouth interior for ``shape`` (model frame) into ``canvas`` (float32, in place),
